@@ -1,0 +1,69 @@
+"""virtual-borders: teach a mobile robot where it must not go.
+
+The foundation's public API is importable from here; names are resolved lazily, so importing
+``virtual_borders.core`` never drags in the map-file readers (and their OpenCV import), and the
+outer layers (teaching, interfaces, sim, ros) are imported from their own subpackages.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+__version__ = "0.1.0"
+
+_EXPORTS = {
+    "Border": "core.border",
+    "KeepOffSide": "core.border",
+    "apply_border": "core.fusion",
+    "apply_borders": "core.fusion",
+    "virtual_mask": "core.fusion",
+    "Pose2D": "core.geometry",
+    "point_in_polygon": "core.geometry",
+    "points_in_polygon": "core.geometry",
+    "FREE": "core.grid",
+    "OCCUPIED": "core.grid",
+    "UNKNOWN": "core.grid",
+    "OccupancyGrid": "core.grid",
+    "border_deviation": "core.metrics",
+    "iou": "core.metrics",
+    "jaccard": "core.metrics",
+    "rasterize": "core.raster",
+    "BorderError": "errors",
+    "ConfigError": "errors",
+    "MapFileError": "errors",
+    "RegistryError": "errors",
+    "TeachingError": "errors",
+    "VirtualBordersError": "errors",
+    "load_map": "io.mapfile",
+    "save_map": "io.mapfile",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'virtual_borders' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+if TYPE_CHECKING:
+    from .core.border import Border, KeepOffSide
+    from .core.fusion import apply_border, apply_borders, virtual_mask
+    from .core.geometry import Pose2D, point_in_polygon, points_in_polygon
+    from .core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+    from .core.metrics import border_deviation, iou, jaccard
+    from .core.raster import rasterize
+    from .errors import (
+        BorderError,
+        ConfigError,
+        MapFileError,
+        RegistryError,
+        TeachingError,
+        VirtualBordersError,
+    )
+    from .io.mapfile import load_map, save_map
