@@ -69,11 +69,14 @@ class Border:
         object.__setattr__(self, "polygon", poly)
         object.__setattr__(self, "seed", seed)
         object.__setattr__(self, "value", int(self.value))
+        inside = point_in_polygon(seed, poly)
+        object.__setattr__(self, "_side", KeepOffSide.INSIDE if inside else KeepOffSide.OUTSIDE)
 
     @property
     def side(self) -> KeepOffSide:
         """The paper's rule: the kept-off side is the side of the border the seed lies on."""
-        return KeepOffSide.INSIDE if point_in_polygon(self.seed, self.polygon) else KeepOffSide.OUTSIDE
+        side: KeepOffSide = self.__dict__["_side"]
+        return side
 
     @property
     def length(self) -> float:

@@ -107,18 +107,20 @@ def points_in_polygon(points: ArrayLike, polygon: ArrayLike) -> NDArray[np.bool_
     p = as_points(points)
     poly = distinct_vertices(polygon)
     inside = np.zeros(len(p), dtype=bool)
-    if len(poly) < 3:
+    if len(poly) < 3 or len(p) == 0:
         return inside
-    px, py = p[:, 0], p[:, 1]
     ax, ay = poly[:, 0], poly[:, 1]
     bx, by = np.roll(ax, 1), np.roll(ay, 1)
-    for i in range(len(poly)):
-        crosses = (ay[i] > py) != (by[i] > py)
-        if not crosses.any():
-            continue
+    # Points x edges in blocks of about a million pairs: vectorised both ways, bounded memory.
+    chunk = max(1, 1_000_000 // len(poly))
+    for start in range(0, len(p), chunk):
+        px = p[start : start + chunk, 0:1]
+        py = p[start : start + chunk, 1:2]
+        crosses = (ay > py) != (by > py)
         with np.errstate(divide="ignore", invalid="ignore"):
-            xc = (bx[i] - ax[i]) * (py - ay[i]) / (by[i] - ay[i]) + ax[i]
-        inside ^= crosses & (px < xc)
+            xc = (bx - ax) * (py - ay) / (by - ay) + ax
+        hits = np.count_nonzero(crosses & (px < xc), axis=1)
+        inside[start : start + chunk] = (hits % 2) == 1
     return inside
 
 
