@@ -7,6 +7,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from ..errors import VirtualBordersError
 
@@ -14,10 +15,18 @@ from ..errors import VirtualBordersError
 _COMMAND_MODULES = ("maps", "markers", "sim", "evaluate", "ros")
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage dump), like every other error of the command."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {self.prog}: {message} (see --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="vborders",
         description="Teach a mobile robot virtual borders and merge them into its occupancy grid map.",
+        epilog="Run `vborders COMMAND --help` for the options of each command.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
