@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -35,6 +36,8 @@ from ..errors import BorderError, RegistryError
 from .atomic import atomic_write_text
 
 FORMAT = "virtual-borders/registry"
+_NUM = r"(-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)"
+_PAIR = re.compile(r"\[\s*" + _NUM + r",\s*" + _NUM + r"\s*\]")
 VERSION = 1
 
 
@@ -113,7 +116,9 @@ def registry_to_json(registry: Registry, path: Path) -> str:
         **registry.extra,
         "borders": [_border_to_json(b) for b in registry.borders],
     }
-    return json.dumps(doc, indent=1) + "\n"
+    text = json.dumps(doc, indent=1)
+    # One [x, y] pair per line keeps a 2000-vertex border readable and diffable.
+    return _PAIR.sub(r"[\1, \2]", text) + "\n"
 
 
 def save_registry(registry: Registry, path: str | os.PathLike[str]) -> Path:
@@ -152,7 +157,7 @@ def load_registry(path: str | os.PathLike[str]) -> Registry:
     known = {"format", "version", "frame_id", "prior", "next_id", "borders"}
     extra = {k: v for k, v in doc.items() if k not in known}
     return Registry(
-        prior=(p.parent / prior),
+        prior=(p.parent / prior).resolve(),
         borders=borders,
         next_id=next_id,
         frame_id=str(doc.get("frame_id", "map")),
