@@ -103,19 +103,64 @@ def _load_prior_and_registry(out: Path, prior_path: Path | None) -> tuple[Regist
     return Registry(prior=prior_path), reg_path
 
 
+_IMAGE_SUFFIXES = (".pgm", ".png", ".bmp")
+
+
+def map_files(yaml_path: Path) -> list[Path]:
+    """The files a map YAML path may stand for: itself and the images save_map may write beside it."""
+    return [yaml_path, *(yaml_path.with_suffix(s) for s in _IMAGE_SUFFIXES)]
+
+
+def check_outputs(prior_yaml: Path, outputs: dict[str, Path | None]) -> None:
+    """Refuse outputs that would overwrite the prior (its YAML or image) or each other, or that
+    cannot be created, before anything is written."""
+    from ..io.mapfile import read_map_yaml
+
+    protected = [prior_yaml, read_map_yaml(prior_yaml).image]
+    claimed: dict[Path, str] = {}
+    for arg, path in outputs.items():
+        if path is None:
+            continue
+        for f in map_files(path):
+            if any(same_file(f, q) for q in protected):
+                raise ConfigError(f"argument {arg}: {path} would overwrite the prior map ({f}); choose another name")
+            key = f.resolve()
+            if key in claimed and claimed[key] != arg:
+                raise ConfigError(f"argument {arg}: {path} would overwrite the output of {claimed[key]} ({f})")
+            claimed[key] = arg
+        parent = path.resolve().parent
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir():
+            raise ConfigError(f"argument {arg}: cannot create {path}: {parent} is not a folder")
+
+
+def posterior_mode(registry: Registry) -> Any:
+    """The prior's map mode, unless a border value would not survive it: a trinary image only has
+    occupied (>= 65) and free, so lower values are saved in scale mode instead of being lost."""
+    from ..io.mapfile import MapMode, read_map_yaml
+
+    mode = read_map_yaml(registry.prior).mode
+    if mode is MapMode.TRINARY and any(b.value < 65 for b in registry.borders):
+        return MapMode.SCALE
+    return mode
+
+
 def write_posterior(
     registry: Registry, prior: OccupancyGrid, out: Path, reg_path: Path, nav2_mask: Path | None
 ) -> OccupancyGrid:
-    """Rebuild and write the posterior (and mask), then the registry: the registry is written last
-    so that a failure leaves the previous, consistent pair in place."""
-    from ..io.mapfile import read_map_yaml, save_map
+    """Rebuild and write the mask and the posterior, then the registry: the registry is written
+    last, so that a failure leaves the previous, consistent registry in place (the posterior can
+    always be rebuilt from it)."""
+    from ..io.mapfile import save_map
 
+    check_outputs(registry.prior, {"--out": out, "--nav2-mask": nav2_mask})
     posterior = registry.posterior(prior)
-    save_map(posterior, out, mode=read_map_yaml(registry.prior).mode)
     if nav2_mask is not None:
         from ..io.nav2 import export_keepout_mask
 
         export_keepout_mask(prior, registry.borders, nav2_mask)
+    save_map(posterior, out, mode=posterior_mode(registry))
     save_registry(registry, reg_path)
     return posterior
 
@@ -126,10 +171,11 @@ def cmd_apply(args: argparse.Namespace) -> int:
     out: Path = args.out
     if same_file(out, args.prior):
         raise ConfigError(f"argument --out: {out} is the prior map; the prior is never overwritten")
-    if args.nav2_mask is not None and (same_file(args.nav2_mask, args.prior) or same_file(args.nav2_mask, out)):
-        raise ConfigError(f"argument --nav2-mask: {args.nav2_mask} would overwrite a map")
+    if not 1 <= args.value <= 100:
+        raise ConfigError(f"argument --value: expected an occupancy in 1..100, got {args.value}")
     polygon = parse_polygon(args.polygon)
     prior = load_map(args.prior)
+    check_outputs(args.prior, {"--out": out, "--nav2-mask": args.nav2_mask})
     registry, reg_path = _load_prior_and_registry(out, args.prior)
     source = "cli"
     try:

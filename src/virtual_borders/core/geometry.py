@@ -169,8 +169,9 @@ def resample_polyline(polyline: ArrayLike, spacing: float, closed: bool = True) 
 def simplify(polyline: ArrayLike, tolerance: float, closed: bool = True) -> FloatArray:
     """Ramer–Douglas–Peucker simplification keeping every point within ``tolerance`` metres.
 
-    For a closed path the two vertices farthest apart anchor the recursion, so the result does not
-    depend on where the recording happened to start.
+    For a closed path the recursion is anchored at the vertex farthest from the centroid and the
+    vertex farthest from that one, so the result does not depend on where the recording happened
+    to start.
     """
     p = distinct_vertices(polyline)
     if len(p) <= 3 or tolerance <= 0:
@@ -178,12 +179,15 @@ def simplify(polyline: ArrayLike, tolerance: float, closed: bool = True) -> Floa
     if not closed:
         keep = _rdp_mask(p, tolerance)
         return p[keep]
-    i0 = 0
-    i1 = int(np.argmax(np.hypot(*(p - p[i0]).T)))
+    a = int(np.argmax(np.hypot(*(p - p.mean(axis=0)).T)))
+    b = int(np.argmax(np.hypot(*(p - p[a]).T)))
+    i0, i1 = min(a, b), max(a, b)
     ring = np.vstack([p, p[:1]])
     first = _rdp_mask(ring[i0 : i1 + 1], tolerance)
-    second = _rdp_mask(ring[i1:], tolerance)
-    idx = np.concatenate([np.arange(i0, i1 + 1)[first], (np.arange(i1, len(ring))[second])[1:-1]])
+    # The second half runs from i1 around the end of the ring back to i0.
+    wrap = np.concatenate([np.arange(i1, len(p)), np.arange(0, i0 + 1)])
+    second = _rdp_mask(p[wrap], tolerance)
+    idx = np.concatenate([np.arange(i0, i1 + 1)[first], wrap[second]])
     return p[np.unique(idx)]
 
 

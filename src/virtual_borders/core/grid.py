@@ -33,6 +33,8 @@ class OccupancyGrid:
         if d.ndim != 2:
             raise ValueError(f"grid data: expected a 2-D array, got shape {d.shape}")
         if d.dtype != np.int8:
+            if d.size and (d.min() < -128 or d.max() > 127):
+                raise ValueError(f"grid data: expected values in -1..100, got {d.min()}..{d.max()}")
             d = d.astype(np.int8)
         # A read-only view, not a copy: fusion hands over fresh arrays and copying 16 MB grids twice
         # would double its cost. Whoever still holds the writable original must not mutate it.

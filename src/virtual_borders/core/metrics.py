@@ -15,8 +15,13 @@ OCCUPIED_THRESHOLD = 65
 
 
 def _check_same(a: OccupancyGrid, b: OccupancyGrid) -> None:
-    if a.shape != b.shape:
-        raise ValueError(f"grids must have the same shape, got {a.shape} and {b.shape}")
+    if not a.same_geometry(b):
+        raise ValueError(
+            "grids must have the same shape, resolution and origin, got "
+            f"{a.shape} @ {a.resolution} {a.origin} and {b.shape} @ {b.resolution} {b.origin}"
+        )
+    if a.data.size == 0:
+        raise ValueError("grids must have at least one cell")
 
 
 def jaccard(a: OccupancyGrid, b: OccupancyGrid) -> float:

@@ -64,11 +64,15 @@ class Registry:
         """Append a border, giving it the next free id ``b<N>`` unless it has an unused one."""
         if border.id and border.id in self.ids():
             raise RegistryError(f"border id {border.id!r} is already in the registry")
-        new_id = border.id or f"b{self.next_id}"
+        taken = set(self.ids())
+        n = self.next_id
+        while not border.id and f"b{n}" in taken:
+            n += 1
+        new_id = border.id or f"b{n}"
         return Registry(
             self.prior,
             (*self.borders, border.replace(id=new_id)),
-            self.next_id + 1,
+            n + 1,
             self.frame_id,
             self.extra,
         )
