@@ -106,7 +106,7 @@ def main() -> int:
 
     # 2. Large grid against one numpy.maximum pass.
     big = OccupancyGrid.filled(4000, 4000, 0.025)
-    big_path = recorded_path(2000, (50.0, 50.0), 36.0, rng)
+    big_path = recorded_path(2000, (50.0, 50.0), 39.5, rng)
     big_border = Border(big_path, np.array([50.0, 50.0]))
     cover = float(rasterize(big_path, big).mean())
     # Warm up both (page faults of fresh buffers are part of either cost, but only once).
