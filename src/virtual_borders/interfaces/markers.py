@@ -1,0 +1,322 @@
+"""The paper's marker interface: an ArUco cube whose faces mean guide, record and finish.
+
+Per camera frame: ``cv2.aruco.ArucoDetector`` with sub-pixel corner refinement finds the markers;
+``cv2.solvePnP(..., SOLVEPNP_IPPE_SQUARE)`` gives each one's pose; of the cube's faces in view
+the most frontal counts. Its id becomes an event only after ``debounce_frames`` consecutive frames
+(turning the cube shows other faces for a moment), and the cube's centre, through the camera
+mount, becomes the target on the floor.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.camera import CameraIntrinsics, CameraMount
+from ..core.geometry import FloatArray
+from ..errors import CalibrationError, ConfigError, TeachingError
+from ..teaching.events import Event, EventKind
+from .base import InterfaceOutput, Target
+
+_COLOURS = ("green", "blue", "red")
+_EVENTS = (EventKind.GUIDE, EventKind.RECORD, EventKind.FINISH)
+
+
+def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
+    """The predefined dictionary called ``name`` (e.g. "DICT_4X4_50"); ConfigError if unknown."""
+    code = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
+    if not isinstance(code, int):
+        raise ConfigError(f"marker dictionary: expected an OpenCV name such as DICT_4X4_50, got {name!r}")
+    return cv2.aruco.getPredefinedDictionary(code)
+
+
+class CornerRefinement(Enum):
+    """ArUco corner refinement. SUBPIX (the default) costs almost nothing; APRILTAG fits the edges
+    and is about 4x more accurate in position on blurred frames but costs ~10 ms per frame."""
+
+    NONE = "none"
+    SUBPIX = "subpix"
+    CONTOUR = "contour"
+    APRILTAG = "apriltag"
+
+    @property
+    def cv_code(self) -> int:
+        return int(getattr(cv2.aruco, f"CORNER_REFINE_{self.name}"))
+
+
+@dataclass(frozen=True)
+class MarkerConfig:
+    """The cube. Sizes in metres: the printed black square of each marker is ``marker_length_m``
+    wide, centred on a white face ``cube_size_m`` wide; the white margin (1 cm by default) is the
+    quiet zone ArUco needs to find the square. ``debounce_frames``: consecutive frames a new id
+    must be the chosen face before it counts. ``roi_tracking``: search the next frame only around
+    the cube's last position (full frame whenever that finds nothing), 2-10x faster on textured
+    scenes."""
+
+    dictionary: str = "DICT_4X4_50"
+    green_id: int = 0
+    blue_id: int = 1
+    red_id: int = 2
+    marker_length_m: float = 0.08
+    debounce_frames: int = 3
+    cube_size_m: float = 0.10
+    corner_refinement: CornerRefinement = CornerRefinement.SUBPIX
+    roi_tracking: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.corner_refinement, CornerRefinement):
+            raise ConfigError(
+                f"marker corner_refinement: expected a CornerRefinement, got {self.corner_refinement!r}"
+            )
+        size = int(aruco_dictionary(self.dictionary).bytesList.shape[0])
+        ids = (self.green_id, self.blue_id, self.red_id)
+        for colour, i in zip(_COLOURS, ids):
+            if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < size:
+                raise ConfigError(
+                    f"marker {colour}_id: expected an id in 0..{size - 1} of {self.dictionary}, got {i!r}"
+                )
+        if len(set(ids)) != 3:
+            raise ConfigError(f"marker ids: expected three different ids, got green/blue/red = {ids}")
+        if not (math.isfinite(self.cube_size_m) and self.cube_size_m > 0):
+            raise ConfigError(f"marker cube_size_m: expected a length > 0, got {self.cube_size_m!r}")
+        if not (math.isfinite(self.marker_length_m) and 0 < self.marker_length_m < self.cube_size_m):
+            raise ConfigError(
+                f"marker marker_length_m: expected 0 < length < cube_size_m = {self.cube_size_m}, "
+                f"got {self.marker_length_m!r}"
+            )
+        n = self.debounce_frames
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ConfigError(f"marker debounce_frames: expected an integer >= 1, got {self.debounce_frames!r}")
+
+    @property
+    def ids(self) -> tuple[int, int, int]:
+        return (self.green_id, self.blue_id, self.red_id)
+
+    def colour_of(self, marker_id: int) -> str | None:
+        return dict(zip(self.ids, _COLOURS)).get(marker_id)
+
+
+@dataclass(frozen=True, eq=False)
+class MarkerDetection:
+    """One detected marker: ``corners`` (4, 2) px in ArUco's order (top-left, top-right,
+    bottom-right, bottom-left of the marker); ``rvec``, ``tvec`` (3,) its pose in the camera optical
+    frame (tvec: the marker centre, metres); ``reprojection_error`` RMS px; ``area_px`` the image
+    area of the quadrilateral, px²."""
+
+    marker_id: int
+    corners: FloatArray
+    rvec: FloatArray
+    tvec: FloatArray
+    reprojection_error: float
+    area_px: float
+
+    @property
+    def normal(self) -> FloatArray:
+        """The marker's outward normal (3,) in the optical frame (its z axis)."""
+        r, _ = cv2.Rodrigues(self.rvec)
+        out: FloatArray = r[:, 2].copy()
+        return out
+
+    @property
+    def distance(self) -> float:
+        """Camera-to-marker-centre distance |CP| in metres."""
+        return float(np.linalg.norm(self.tvec))
+
+
+class MarkerInterface:
+    """Implements ``HumanRobotInterface`` on camera frames (uint8 gray (H, W) or BGR (H, W, 3))."""
+
+    def __init__(
+        self, intrinsics: CameraIntrinsics, mount: CameraMount, config: MarkerConfig | None = None
+    ) -> None:
+        self.intrinsics = intrinsics
+        self.mount = mount
+        self.config = config or MarkerConfig()
+        params = cv2.aruco.DetectorParameters()
+        # SUBPIX by default: costs nothing measurable and cuts the translation error about 4x.
+        params.cornerRefinementMethod = self.config.corner_refinement.cv_code
+        # The white face around each marker is itself a square candidate; of two similar
+        # candidates ArUco drops the smaller, i.e. the marker. OpenCV 5's default rate (0.125)
+        # lost the front face in 1 of 5 near-frontal frames of the 8-on-10 cm cube; 4.x's 0.05 never.
+        params.minMarkerDistanceRate = 0.05
+        self._detector = cv2.aruco.ArucoDetector(aruco_dictionary(self.config.dictionary), params)
+        self._object_points = square_corners(self.config.marker_length_m)
+        self._camera_matrix = intrinsics.matrix
+        self._dist = intrinsics.dist_coeffs
+        self._events = dict(zip(self.config.ids, _EVENTS))
+        self._base_from_camera = mount.base_from_camera()
+        self.active_id: int | None = None
+        self._candidate: int | None = None
+        self._streak = 0
+        self.last_detections: tuple[MarkerDetection, ...] = ()
+        self.last_chosen: MarkerDetection | None = None
+        self._roi: tuple[int, int, int, int] | None = None
+
+    @property
+    def detector(self) -> cv2.aruco.ArucoDetector:
+        """The configured OpenCV detector (e.g. to time the bare detection against)."""
+        return self._detector
+
+    def reset(self) -> None:
+        """Forget the debounced id (the next face shown becomes an event again) and the ROI."""
+        self.active_id, self._candidate, self._streak = None, None, 0
+        self._roi = None
+
+    def detect(
+        self, image: NDArray[np.uint8], roi: tuple[int, int, int, int] | None = None
+    ) -> list[MarkerDetection]:
+        """All markers of the dictionary in ``image`` (any id) with their poses; with ``roi``
+        (x0, y0, x1, y1) px only inside that window (corners still in full-image pixels)."""
+        gray = self._gray(image)
+        x0 = y0 = 0
+        if roi is not None:
+            x0, y0, x1, y1 = roi
+            gray = gray[y0:y1, x0:x1]
+        corners, ids, _rejected = self._detector.detectMarkers(gray)
+        if ids is None or len(ids) == 0:
+            return []
+        out = []
+        for c, i in zip(corners, ids.reshape(-1)):
+            img_pts = np.asarray(c, dtype=np.float64).reshape(4, 2) + np.array([x0, y0], dtype=np.float64)
+            ok, rvec, tvec = cv2.solvePnP(
+                self._object_points, img_pts, self._camera_matrix, self._dist, flags=cv2.SOLVEPNP_IPPE_SQUARE
+            )
+            if not ok:
+                continue
+            proj, _ = cv2.projectPoints(self._object_points, rvec, tvec, self._camera_matrix, self._dist)
+            err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img_pts) ** 2, axis=1))))
+            x, y = img_pts[:, 0], img_pts[:, 1]
+            area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+            out.append(
+                MarkerDetection(
+                    int(i),
+                    img_pts,
+                    np.asarray(rvec, dtype=np.float64).reshape(3),
+                    np.asarray(tvec, dtype=np.float64).reshape(3),
+                    err,
+                    area,
+                )
+            )
+        return out
+
+    def choose(self, detections: list[MarkerDetection]) -> MarkerDetection | None:
+        """The most frontal cube face among the detections of the cube's ids.
+
+        Faces of one cube lie at about the same distance, so the one that looks largest is the one
+        seen most squarely. The image area is used rather than the estimated normal because a
+        single marker's orientation becomes ambiguous a couple of metres away, its area does not.
+        """
+        mine = [d for d in detections if d.marker_id in self._events]
+        if not mine:
+            return None
+        return max(mine, key=lambda d: (d.area_px, -d.reprojection_error))
+
+    def target_from(self, detection: MarkerDetection) -> Target:
+        """The cube centre: the face centre pushed half the cube size into the cube along the
+        face's normal; through the mount into base_link and onto the floor."""
+        centre = detection.tvec - 0.5 * self.config.cube_size_m * detection.normal
+        t = self._base_from_camera
+        base = t[:3, :3] @ centre + t[:3, 3]
+        return Target(base[:2].copy(), detection.distance, centre)
+
+    def observe(self, t: float, observation: object) -> InterfaceOutput:
+        """Events and target from one frame; ``observation`` None means no new frame."""
+        if observation is None:
+            return InterfaceOutput((), None)
+        if not isinstance(observation, np.ndarray):
+            raise TeachingError(
+                f"marker interface: expected a uint8 image array, got {type(observation).__name__}"
+            )
+        dets: list[MarkerDetection] = []
+        chosen = None
+        if self._roi is not None:
+            dets = self.detect(observation, self._roi)
+            chosen = self.choose(dets)
+            if chosen is not None and not self._well_inside(dets, self._roi):
+                chosen = None  # part of the cube may be cut off by the window: look at everything
+        if chosen is None:
+            dets = self.detect(observation)
+            chosen = self.choose(dets)
+        self._roi = self._next_roi(dets) if self.config.roi_tracking and chosen is not None else None
+        self.last_detections = tuple(dets)
+        self.last_chosen = chosen
+        events = self._debounce(t, None if chosen is None else chosen.marker_id)
+        return InterfaceOutput(events, None if chosen is None else self.target_from(chosen))
+
+    def _next_roi(self, detections: list[MarkerDetection]) -> tuple[int, int, int, int]:
+        """The window for the next frame: the cube's markers' bounding box grown by its own size
+        (at least 48 px) on every side, so a cube moving ~1 m/s at 1 m stays inside at 15 Hz."""
+        pts = np.vstack([d.corners for d in detections if d.marker_id in self._events])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        grow = max(48.0, float(np.max(hi - lo)))
+        w, h = self.intrinsics.width, self.intrinsics.height
+        x0, y0 = (int(max(0.0, v - grow)) for v in lo)
+        x1 = int(min(w, hi[0] + grow + 1))
+        y1 = int(min(h, hi[1] + grow + 1))
+        return (x0, y0, x1, y1)
+
+    def _well_inside(self, detections: list[MarkerDetection], roi: tuple[int, int, int, int]) -> bool:
+        """Whether every cube face found lies at least its own size away from the window's edges
+        (edges on the image border excepted): then the cube's other faces, which adjoin it, are
+        inside the window too, and the face choice is the one the whole frame would give."""
+        x0, y0, x1, y1 = roi
+        w, h = self.intrinsics.width, self.intrinsics.height
+        for d in detections:
+            if d.marker_id not in self._events:
+                continue
+            lo, hi = d.corners.min(axis=0), d.corners.max(axis=0)
+            size = float(np.max(hi - lo))
+            if (
+                (x0 > 0 and lo[0] - x0 < size)
+                or (y0 > 0 and lo[1] - y0 < size)
+                or (x1 < w and x1 - hi[0] < size)
+                or (y1 < h and y1 - hi[1] < size)
+            ):
+                return False
+        return True
+
+    def _debounce(self, t: float, seen: int | None) -> tuple[Event, ...]:
+        # A frame without the cube neither confirms nor breaks a streak: detection drops out
+        # for single frames at range, and only a different face is evidence against the change.
+        if seen is None:
+            return ()
+        if seen == self.active_id:
+            self._candidate, self._streak = None, 0
+            return ()
+        if seen == self._candidate:
+            self._streak += 1
+        else:
+            self._candidate, self._streak = seen, 1
+        if self._streak < self.config.debounce_frames:
+            return ()
+        self.active_id, self._candidate, self._streak = seen, None, 0
+        return (Event(self._events[seen], t, f"marker {seen} ({self.config.colour_of(seen)})"),)
+
+    def _gray(self, image: NDArray[np.uint8]) -> NDArray[np.uint8]:
+        img = np.asarray(image)
+        if img.dtype != np.uint8 or not (img.ndim == 2 or (img.ndim == 3 and img.shape[2] in (3, 4))):
+            raise TeachingError(
+                f"marker interface: expected a uint8 image (H, W) or (H, W, 3), got {img.dtype} {img.shape}"
+            )
+        h, w = img.shape[:2]
+        if (w, h) != (self.intrinsics.width, self.intrinsics.height):
+            raise CalibrationError(
+                f"marker interface: image is {w}x{h} but the camera calibration is for "
+                f"{self.intrinsics.width}x{self.intrinsics.height}"
+            )
+        if img.ndim == 2:
+            return img
+        code = cv2.COLOR_BGR2GRAY if img.shape[2] == 3 else cv2.COLOR_BGRA2GRAY
+        return np.asarray(cv2.cvtColor(img, code), dtype=np.uint8)
+
+
+def square_corners(side: float) -> FloatArray:
+    """Corners (4, 3) of a centred square in its own frame (x right, y up), in ArUco's order
+    (top-left, top-right, bottom-right, bottom-left), which SOLVEPNP_IPPE_SQUARE requires."""
+    h = side / 2.0
+    return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])

@@ -1,0 +1,120 @@
+"""Settings of a teaching session and of the follow controller, validated once on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from enum import Enum
+
+from ..errors import ConfigError
+
+
+class KeepOffMethod(Enum):
+    """How the keep-off point P (the border's seed) is found.
+
+    PAPER: d = sqrt(|CP|² − |RC|²) along the robot's heading after it turned towards the marker.
+    EXACT: the marker's 3-D position from its pose estimate, through the camera mount and the
+    robot pose into the map frame.
+    """
+
+    PAPER = "paper"
+    EXACT = "exact"
+
+
+class BorderSource(Enum):
+    """Which recorded path becomes the polygon.
+
+    ROBOT_PATH: the paper, the robot's own pose history while recording. MARKER_TRAIL: the marker
+    positions observed in the map frame while recording (the path the person actually showed; the
+    follower's path lags behind it and cuts its corners).
+    """
+
+    ROBOT_PATH = "robot_path"
+    MARKER_TRAIL = "marker_trail"
+
+
+def _check_positive(owner: object, allow_zero: tuple[str, ...] = ()) -> None:
+    for f in fields(owner):  # type: ignore[arg-type]
+        value = getattr(owner, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            continue
+        ok = math.isfinite(value) and (value >= 0 if f.name in allow_zero else value > 0)
+        if not ok:
+            bound = ">= 0" if f.name in allow_zero else "> 0"
+            raise ConfigError(
+                f"{type(owner).__name__}.{f.name}: expected a finite number {bound}, got {value!r}"
+            )
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Follow-controller limits. Speeds in m/s and rad/s, accelerations in m/s² and rad/s².
+
+    The defaults suit a TurtleBot 2 following a person at a slow walk: the Kobuki could do
+    0.7 m/s, but a teacher walking a border goes slower and a gentle robot is easier to lead.
+    """
+
+    stop_distance_m: float = 0.5  # no forward motion closer than this to the target
+    gain_v: float = 0.8  # 1/s: v = gain_v * (range - stop_distance)
+    gain_omega: float = 2.0  # 1/s: omega = gain_omega * bearing
+    v_max: float = 0.4
+    omega_max: float = 1.5
+    accel_v: float = 0.5
+    accel_omega: float = 2.0
+    # Forward speed falls linearly to 0 as the bearing grows to this: turn first, then drive.
+    turn_in_place_bearing_rad: float = math.radians(60.0)
+    # When only turning (KEEP_OFF, or within the stop distance), bearings below this count as
+    # aligned, so detection noise does not make the robot twitch and never come to rest.
+    heading_deadband_rad: float = math.radians(3.0)
+    # A gap between commands longer than this means the loop stalled: restart from rest.
+    stale_after_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        _check_positive(self, allow_zero=("stop_distance_m", "heading_deadband_rad"))
+
+
+@dataclass(frozen=True)
+class TeachingConfig:
+    """Settings of one teaching session (lengths in metres, times in seconds)."""
+
+    keep_off_method: KeepOffMethod = KeepOffMethod.EXACT
+    border_source: BorderSource = BorderSource.ROBOT_PATH
+    # The paper: teaching is done once the robot has not moved for 10 s in Keep Off.
+    done_after_still_s: float = 10.0
+    # "Not moved": commanded |v|, |omega| below these and the pose within still_distance_m /
+    # still_angle_rad of where the still period began (tolerates a few cm of localization jitter).
+    still_speed_eps: float = 0.01
+    still_omega_eps: float = 0.05
+    still_distance_m: float = 0.05
+    still_angle_rad: float = 0.1
+    # The robot keeps heading for the last seen target this long, then stops.
+    target_lost_timeout_s: float = 0.5
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    # Extraction: RDP tolerance and recorder step, in map cells (the paper's 2.5 cm grid -> 1.25 cm).
+    simplify_tolerance_cells: float = 0.5
+    record_min_step_cells: float = 0.5
+    # Smaller enclosed areas are a failed recording, not a border.
+    min_area_m2: float = 0.05
+    # A recording that runs past its start and retraces the beginning is cut where it came
+    # closest to the start, if the cut-off tail stays this close to the path's beginning.
+    close_loop_distance_m: float = 0.5
+    border_value: int = 100
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.keep_off_method, KeepOffMethod):
+            raise ConfigError(
+                f"TeachingConfig.keep_off_method: expected a KeepOffMethod, got {self.keep_off_method!r}"
+            )
+        if not isinstance(self.border_source, BorderSource):
+            raise ConfigError(
+                f"TeachingConfig.border_source: expected a BorderSource, got {self.border_source!r}"
+            )
+        if not isinstance(self.controller, ControllerConfig):
+            raise ConfigError(
+                f"TeachingConfig.controller: expected a ControllerConfig, got {self.controller!r}"
+            )
+        _check_positive(self, allow_zero=("close_loop_distance_m",))
+        if not (isinstance(self.border_value, int) and 1 <= self.border_value <= 100):
+            raise ConfigError(
+                f"TeachingConfig.border_value: expected an integer in 1..100, got {self.border_value!r}"
+            )

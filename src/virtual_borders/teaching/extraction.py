@@ -1,0 +1,113 @@
+"""From a recorded path to a border polygon: trim the overshoot, close, simplify, validate.
+
+Failures raise ``TeachingError`` with a reason a person can act on; the session turns it into a
+FAILED outcome and leaves the map as it was.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..core.geometry import (
+    FloatArray,
+    Pose2D,
+    as_points,
+    distinct_vertices,
+    point_segment_distances,
+    simplify,
+)
+from ..core.grid import OccupancyGrid
+from ..core.raster import rasterize
+from ..errors import TeachingError
+
+
+def even_odd_area(polygon: ArrayLike, cells_per_side: int = 256) -> float:
+    """Area (m²) the even-odd rule fills, rasterized on a grid of ``cells_per_side`` cells across
+    the polygon's larger bounding-box side (relative error ~1/cells_per_side).
+
+    The shoelace area would let the two lobes of a figure eight cancel to zero, although fusion
+    fills both.
+    """
+    p = distinct_vertices(polygon)
+    if len(p) < 3:
+        return 0.0
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    span = float(np.max(hi - lo))
+    if span <= 0:
+        return 0.0
+    res = span / cells_per_side
+    w, h = (int(np.ceil(float(x) / res)) + 1 for x in (hi - lo))
+    grid = OccupancyGrid.filled(w, h, res, origin=Pose2D(float(lo[0]), float(lo[1])))
+    return float(np.count_nonzero(rasterize(p, grid))) * res * res
+
+
+def trim_closing_overshoot(path: ArrayLike, close_distance: float) -> FloatArray:
+    """Cut the tail of a path (N, 2) that ran past its start and retraced its beginning.
+
+    A person closing a loop walks a little past the start, and the robot follows; closing that
+    path as recorded would add a thin sliver along the first edge. The path is cut at the point
+    of its second half nearest the start when (a) that point is within ``close_distance`` of the
+    start and (b) every point after it lies within ``close_distance`` of the path's first half.
+    Anything else (an open path, a loop that stops short) is returned unchanged.
+    """
+    p = as_points(path)
+    if len(p) < 4 or close_distance <= 0:
+        return p.copy()
+    seg = np.hypot(*np.diff(p, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    half = int(np.searchsorted(s, s[-1] / 2.0))
+    if half >= len(p) - 1 or half < 1:
+        return p.copy()
+    d0 = np.hypot(*(p[half:] - p[0]).T)
+    k = half + int(np.argmin(d0))
+    if d0[k - half] > close_distance or k >= len(p) - 1:
+        return p.copy()
+    tail = p[k + 1 :]
+    head = p[: half + 1]
+    if np.all(point_segment_distances(tail, head, closed=False) <= close_distance):
+        return p[: k + 1].copy()
+    return p.copy()
+
+
+def extract_polygon(
+    path: ArrayLike,
+    tolerance_m: float,
+    min_area_m2: float,
+    close_distance_m: float = 0.0,
+    what: str = "recorded path",
+) -> FloatArray:
+    """The border polygon (M, 2), implicitly closed, from a recorded path (N, 2) in metres.
+
+    The path is trimmed of a closing overshoot (see ``trim_closing_overshoot``), closed, and
+    simplified with RDP so that no recorded point is farther than ``tolerance_m`` from it.
+    Self-crossings are kept: fusion fills them by the even-odd rule. Raises TeachingError when
+    fewer than 3 distinct points remain or the enclosed area is below ``min_area_m2``.
+    """
+    try:
+        p = as_points(path)
+    except ValueError as exc:
+        raise TeachingError(f"{what}: {exc}") from None
+    if not np.all(np.isfinite(p)):
+        raise TeachingError(f"{what}: expected finite coordinates")
+    n_distinct = len(np.unique(p, axis=0)) if len(p) else 0
+    if n_distinct < 3:
+        raise TeachingError(
+            f"{what}: expected at least 3 distinct positions, got {n_distinct}; "
+            "record for longer before finishing"
+        )
+    trimmed = trim_closing_overshoot(p, close_distance_m)
+    poly = simplify(distinct_vertices(trimmed), tolerance_m, closed=True)
+    n_poly = len(np.unique(poly, axis=0))
+    if n_poly < 3:
+        raise TeachingError(
+            f"{what}: expected a path around an area, got {n_poly} distinct corners after "
+            f"simplification (the path runs along a line)"
+        )
+    area = even_odd_area(poly)
+    if area < min_area_m2:
+        raise TeachingError(
+            f"{what}: expected an enclosed area of at least {min_area_m2:g} m², got {area:.3g} m²; "
+            "lead the robot around the area and back to the start"
+        )
+    return poly

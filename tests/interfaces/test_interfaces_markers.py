@@ -1,0 +1,205 @@
+"""The ArUco marker interface on a real photo and on frames rendered at known poses."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from marker_render import base_from_cube, facing_yaw, render_cube, render_cube_on_floor, textured_background
+
+from virtual_borders.core.camera import CameraIntrinsics, CameraMount
+from virtual_borders.errors import CalibrationError, ConfigError, TeachingError
+from virtual_borders.interfaces.base import HumanRobotInterface
+from virtual_borders.interfaces.cube import cube_face_markers
+from virtual_borders.interfaces.markers import CornerRefinement, MarkerConfig, MarkerInterface
+from virtual_borders.teaching.events import EventKind
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "aruco"
+INTR = CameraIntrinsics()
+MOUNT = CameraMount()
+LAYOUT = cube_face_markers()
+GREEN_YAW, BLUE_YAW = 0.0, math.pi / 2  # directions of the +x (green) and +y (blue) face normals
+
+# From the photo's PROVENANCE.txt (OpenCV's own tutorial test).
+PHOTO_CORNERS = {
+    40: [(359, 310), (404, 310), (410, 350), (362, 350)],
+    98: [(427, 255), (469, 256), (477, 289), (434, 288)],
+    62: [(233, 273), (190, 273), (196, 241), (237, 241)],
+    23: [(298, 185), (334, 186), (335, 212), (297, 211)],
+    124: [(425, 163), (430, 186), (394, 186), (390, 162)],
+    203: [(195, 155), (230, 155), (227, 178), (190, 178)],
+}
+
+
+def _iface(**kw: object) -> MarkerInterface:
+    return MarkerInterface(INTR, MOUNT, MarkerConfig(**kw))  # type: ignore[arg-type]
+
+
+def test_is_a_human_robot_interface() -> None:
+    assert isinstance(_iface(), HumanRobotInterface)
+
+
+def test_real_photo_ids_and_corners() -> None:
+    img = np.asarray(cv2.imread(str(DATA / "singlemarkersoriginal.jpg")), dtype=np.uint8)
+    assert img.shape == (480, 640, 3)
+    iface = _iface(dictionary="DICT_6X6_250", green_id=40, blue_id=98, red_id=62)
+    dets = iface.detect(img)
+    assert [d.marker_id for d in dets] == [40, 98, 62, 23, 124, 203]
+    for d in dets:
+        assert np.abs(d.corners - np.array(PHOTO_CORNERS[d.marker_id])).max() <= 1.0
+        assert d.reprojection_error < 1.0
+    # Only the configured ids are cube faces; the largest of them is chosen.
+    chosen = iface.choose(dets)
+    assert chosen is not None and chosen.marker_id in (40, 98, 62)
+    assert chosen.marker_id == max((d for d in dets if d.marker_id in (40, 98, 62)), key=lambda d: d.area_px).marker_id
+
+
+@pytest.mark.parametrize(
+    ("x", "y", "turn"),
+    [(1.0, 0.0, 0.0), (0.97, 0.25, 0.3), (0.97, -0.25, -0.35), (0.95, 0.3, -0.5), (1.0, 0.0, 0.6)],
+)
+def test_position_error_below_2cm_at_1m(x: float, y: float, turn: float) -> None:
+    rng = np.random.default_rng(int(1000 * (x + y + turn)) % 2**32)
+    iface = _iface()
+    frame, true_centre = render_cube_on_floor(INTR, MOUNT, LAYOUT, x, y, facing_yaw(x, y, GREEN_YAW) + turn, rng)
+    out = iface.observe(0.0, frame)
+    assert out.target is not None
+    assert iface.last_chosen is not None and iface.last_chosen.marker_id == 0
+    assert np.linalg.norm(out.target.position_robot - [x, y]) < 0.02
+    assert out.target.position_camera is not None
+    assert np.linalg.norm(out.target.position_camera - true_centre) < 0.02
+    assert out.target.distance == pytest.approx(np.linalg.norm(iface.last_chosen.tvec))
+
+
+def test_far_cube_is_still_found() -> None:
+    rng = np.random.default_rng(5)
+    frame, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 2.0, 0.3, facing_yaw(2.0, 0.3, BLUE_YAW) + 0.2, rng)
+    out = _iface().observe(0.0, frame)
+    assert out.target is not None and np.linalg.norm(out.target.position_robot - [2.0, 0.3]) < 0.1
+
+
+@pytest.mark.parametrize(("turn", "expected"), [(math.radians(30), 0), (math.radians(60), 1)])
+def test_most_frontal_face_counts(turn: float, expected: int) -> None:
+    # Turning the green face 30° away leaves blue at 60°, and the other way round.
+    rng = np.random.default_rng(3)
+    frame, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.0, 0.0, facing_yaw(1.0, 0.0, GREEN_YAW) + turn, rng)
+    iface = _iface()
+    dets = iface.detect(frame)
+    assert {d.marker_id for d in dets} >= {0, 1, 2}  # green, blue and the red top all in view
+    chosen = iface.choose(dets)
+    assert chosen is not None and chosen.marker_id == expected
+
+
+@pytest.fixture(scope="module")
+def frames() -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(11)
+    green, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.0, 0.0, facing_yaw(1.0, 0.0, GREEN_YAW) + 0.1, rng)
+    blue, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.0, 0.0, facing_yaw(1.0, 0.0, BLUE_YAW) - 0.1, rng)
+    # The red face towards the robot: the cube tipped onto its side.
+    tip = np.eye(4)
+    tip[:3, :3] = [[0, 0, -1], [0, 1, 0], [1, 0, 0]]  # rotates +z (red) onto -x, towards the robot
+    red_pose = MOUNT.camera_from_base() @ base_from_cube(1.0, 0.0, 0.1) @ tip
+    red = render_cube(INTR, red_pose, LAYOUT, textured_background(INTR, rng), rng)
+    empty = textured_background(INTR, rng)
+    return {"green": green, "blue": blue, "red": red, "empty": empty}
+
+
+def test_debounce_needs_consecutive_frames(frames: dict[str, np.ndarray]) -> None:
+    iface = _iface(debounce_frames=3)
+    seq = ["green", "green", "green", "green", "blue", "green", "blue", "blue", "empty", "blue", "red", "red", "red"]
+    fired: list[tuple[int, EventKind]] = []
+    for k, name in enumerate(seq):
+        out = iface.observe(0.1 * k, frames[name])
+        fired.extend((k, e.kind) for e in out.events)
+        assert (out.target is None) is (name == "empty")
+    # green confirmed at its 3rd frame; a single blue does not count; blue, blue, (no cube), blue
+    # does (frames without the cube neither confirm nor break the streak); red after three.
+    assert fired == [(2, EventKind.GUIDE), (9, EventKind.RECORD), (12, EventKind.FINISH)]
+    assert iface.active_id == 2
+
+
+def test_debounce_of_one_frame_and_no_frame(frames: dict[str, np.ndarray]) -> None:
+    iface = _iface(debounce_frames=1)
+    assert iface.observe(0.0, None).events == ()
+    out = iface.observe(0.1, frames["blue"])
+    assert [e.kind for e in out.events] == [EventKind.RECORD]
+    assert "marker 1 (blue)" in out.events[0].detail
+    assert iface.observe(0.2, frames["blue"]).events == ()
+
+
+def test_roi_tracking_matches_full_frame_and_recovers(frames: dict[str, np.ndarray]) -> None:
+    tracking, full = _iface(), _iface(roi_tracking=False)
+    for name in ("green", "green", "blue"):
+        a, b = tracking.observe(0.0, frames[name]), full.observe(0.0, frames[name])
+        assert a.target is not None and b.target is not None
+        assert np.allclose(a.target.position_robot, b.target.position_robot, atol=1e-6)
+    # The cube jumps far out of the window: the full-frame fallback finds it.
+    rng = np.random.default_rng(2)
+    moved, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.2, -0.5, facing_yaw(1.2, -0.5, GREEN_YAW), rng)
+    out = tracking.observe(0.1, moved)
+    assert out.target is not None and np.linalg.norm(out.target.position_robot - [1.2, -0.5]) < 0.03
+
+
+def test_foreign_markers_are_not_the_cube() -> None:
+    cfg = MarkerConfig(green_id=10, blue_id=11, red_id=12)
+    iface = MarkerInterface(INTR, MOUNT, cfg)
+    rng = np.random.default_rng(4)
+    frame, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.0, 0.0, 0.5, rng)  # a cube with ids 0/1/2
+    out = iface.observe(0.0, frame)
+    assert out.target is None and out.events == ()
+    assert len(iface.last_detections) >= 1  # seen, but not ours
+
+
+def test_bad_observations() -> None:
+    iface = _iface()
+    with pytest.raises(TeachingError, match="expected a uint8 image array, got list"):
+        iface.observe(0.0, [[0]])
+    with pytest.raises(TeachingError, match="float64"):
+        iface.observe(0.0, np.zeros((480, 640)))
+    with pytest.raises(CalibrationError, match="image is 320x240 but the camera calibration is for 640x480"):
+        iface.observe(0.0, np.zeros((240, 320), np.uint8))
+    assert iface.observe(0.0, np.zeros((480, 640, 3), np.uint8)).target is None  # BGR accepted
+
+
+@pytest.mark.parametrize(
+    ("kw", "match"),
+    [
+        ({"dictionary": "DICT_9X9_1"}, "DICT_4X4_50, got 'DICT_9X9_1'"),
+        ({"dictionary": "cv2"}, "expected an OpenCV name"),
+        ({"green_id": 50}, r"green_id: expected an id in 0\.\.49 of DICT_4X4_50, got 50"),
+        ({"red_id": -1}, "red_id"),
+        ({"blue_id": 0}, "three different ids"),
+        ({"marker_length_m": 0.1}, "marker_length_m: expected 0 < length < cube_size_m"),
+        ({"debounce_frames": 0}, "debounce_frames"),
+        ({"cube_size_m": -1.0}, "cube_size_m"),
+        ({"corner_refinement": "subpix"}, "CornerRefinement"),
+    ],
+)
+def test_config_errors_name_the_key(kw: dict[str, object], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        MarkerConfig(**kw)  # type: ignore[arg-type]
+
+
+def test_other_corner_refinements_work() -> None:
+    rng = np.random.default_rng(9)
+    frame, centre = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.0, 0.1, facing_yaw(1.0, 0.1, GREEN_YAW) + 0.2, rng)
+    for method in CornerRefinement:
+        out = _iface(corner_refinement=method).observe(0.0, frame)
+        assert out.target is not None and out.target.position_camera is not None
+        assert np.linalg.norm(out.target.position_camera - centre) < 0.04, method
+
+
+def test_roi_that_cuts_the_cube_falls_back_to_full_frame() -> None:
+    """The cube comes 0.3 m closer between two frames: the old window holds only its top (red)
+    face. The window result must not be trusted then, or red would be chosen over the blue front."""
+    rng = np.random.default_rng(0)
+    far, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 1.2, 0.0, facing_yaw(1.2, 0.0, BLUE_YAW), rng)
+    near, _ = render_cube_on_floor(INTR, MOUNT, LAYOUT, 0.9, 0.0, facing_yaw(0.9, 0.0, BLUE_YAW), rng)
+    iface = _iface()
+    iface.observe(0.0, far)
+    iface.observe(0.1, far)
+    iface.observe(0.2, near)
+    assert iface.last_chosen is not None and iface.last_chosen.marker_id == 1
