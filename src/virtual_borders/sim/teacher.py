@@ -1,0 +1,598 @@
+"""The simulated person: carries the marker cube along the border and shows its colours.
+
+The robot follows the cube and stops ``stop_distance`` short of it, so a person who simply
+walked the border would see the robot cut every corner by a good part of that distance. The
+simulated teacher walks the way an attentive person leads a follower instead:
+
+* on the straight, the cube is kept ``lead_m`` ahead of the robot along the border (the robot's
+  progress is its true position projected onto the border), walking at most ``speed_m_s``: the
+  teacher waits when the robot lags; where the border curves gently, the cube is held out on the
+  tangent of the border a little ahead of the robot, which keeps the chasing robot on the curve;
+* at a corner (a turn sharper than ``corner_angle_deg``) the cube goes on straight past the
+  corner and is held ``corner_hold_m`` beyond it, so the robot drives onto the corner; then the
+  teacher carries the cube around the robot onto the next edge's direction, and the robot turns
+  on the spot to follow it.
+
+Phases (``TeacherPhase``), the colours of the paper:
+
+* LEAD, green: the cube leads the robot to the border's first vertex, as to a corner, and swings
+  onto the first edge; then (after ``reaction_s``) the teacher turns the cube to blue.
+* RECORD, blue: one loop around the border, back to the first vertex; then red.
+* FINISH, red: the cube is carried ``keep_off_offset_m`` off the border to the keep-off side
+  (inside: a keep-off area; outside: a working area), near where the robot stands, and HOLDs
+  there.
+* CANCELLED (``cancel_at_s``): the teacher shows green wherever the cube is and stands still.
+
+Throughout, like a person watching the robot, the teacher keeps the cube inside the robot's view
+(``ViewCone``: a margin inside the field of view, beyond the nearest visible floor). The cube sits
+on the floor (its centre at half its size) with a slowly wandering placement error
+(``placement_noise_m``); the shown face is turned towards the robot up to a face-angle error
+(``face_angle_noise_deg``). ``hide_at_s`` / ``hide_for_s`` take the cube out of the scene for a
+while (the person leaves the robot's view). All randomness comes from the generator passed in.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from ..core.border import KeepOffSide, interior_point
+from ..core.geometry import (
+    FloatArray,
+    Pose2D,
+    distinct_vertices,
+    perimeter,
+    point_in_polygon,
+    point_segment_distances,
+    resample_polyline,
+    signed_area,
+    wrap_angle,
+)
+from ..errors import ConfigError
+from .camera import CubeModel, CubePose, SimCameraConfig
+
+
+class Colour(Enum):
+    """The cube's three colours (the paper's marker meanings)."""
+
+    GREEN = "green"
+    BLUE = "blue"
+    RED = "red"
+
+
+class TeacherPhase(Enum):
+    LEAD = "lead"
+    RECORD = "record"
+    FINISH = "finish"
+    HOLD = "hold"
+    CANCELLED = "cancelled"
+
+
+# How far ahead of the robot's projection the teacher's tangent starts (m).
+_TANGENT_ANCHOR_M = 0.2
+# At the start the robot is turned onto the first edge unless it already heads along it (deg).
+_START_ALIGN_DEG = 10.0
+
+
+class _Manoeuvre(Enum):
+    FOLLOW = "follow"  # walking ahead of the robot (towards the next corner)
+    SWING = "swing"  # carrying the cube around a corner the robot stands on
+    WAIT = "wait"  # holding still until a pending colour change
+
+
+@dataclass(frozen=True)
+class TeacherConfig:
+    """The simulated person. Lengths in metres, times in seconds, angles in degrees.
+    ``corner_hold_m`` None: 1 cm more than the robot's stop distance, so the robot comes to rest
+    just past the corner and reaches it (within ``corner_reach_m``) without creeping."""
+
+    speed_m_s: float = 0.2
+    lead_m: float = 0.8
+    corner_angle_deg: float = 30.0
+    corner_hold_m: float | None = None
+    corner_reach_m: float = 0.05
+    reaction_s: float = 0.4
+    placement_noise_m: float = 0.015
+    placement_tau_s: float = 3.0
+    face_angle_noise_deg: float = 8.0
+    face_angle_tau_s: float = 2.0
+    keep_off_offset_m: float = 0.5
+    keep_off_noise_m: float = 0.03
+    view_margin_deg: float = 7.0
+    max_range_m: float = 2.2
+    hide_at_s: float | None = None
+    hide_for_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        positive = (
+            "speed_m_s",
+            "lead_m",
+            "corner_reach_m",
+            "placement_tau_s",
+            "face_angle_tau_s",
+            "keep_off_offset_m",
+            "max_range_m",
+        )
+        for name in positive:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"teacher.{name}: expected a finite number > 0, got {v!r}")
+        non_negative = (
+            "corner_angle_deg",
+            "reaction_s",
+            "placement_noise_m",
+            "face_angle_noise_deg",
+            "keep_off_noise_m",
+            "view_margin_deg",
+            "hide_for_s",
+        )
+        for name in non_negative:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"teacher.{name}: expected a finite number >= 0, got {v!r}")
+        for name in ("hide_at_s", "corner_hold_m"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"teacher.{name}: expected a number >= 0 or null, got {v!r}")
+
+
+@dataclass(frozen=True)
+class ViewCone:
+    """Where on the floor the robot's camera sees the whole cube, in base_link: within
+    ``half_angle_rad`` of the axis ``axis_rad`` and ``min_range_m``..``max_range_m`` from the base
+    centre."""
+
+    axis_rad: float
+    half_angle_rad: float
+    min_range_m: float
+    max_range_m: float
+
+    @classmethod
+    def from_camera(
+        cls, camera: SimCameraConfig, cube_size_m: float, margin_deg: float, max_range_m: float
+    ) -> ViewCone:
+        k = camera.intrinsics
+        half = math.atan2(k.width / 2.0, k.fx) - math.radians(margin_deg)
+        below = math.atan2(k.height - 1 - k.cy, k.fy)
+        depression = math.radians(camera.pitch_deg) + below
+        near = camera.mount_x_m + (camera.mount_z_m / math.tan(depression) if depression > 0 else 0.0)
+        # The cube's near bottom edge must be in view, with a little room to spare.
+        min_range = near + 0.5 * cube_size_m + 0.08
+        return cls(math.radians(camera.yaw_deg), max(0.05, half), min_range, max(max_range_m, min_range + 0.2))
+
+    def clamp(self, robot: Pose2D, point: FloatArray) -> FloatArray:
+        """The point of the cone nearest (in bearing, then range) to ``point`` (2,) map frame."""
+        rel = robot.inverse().transform_points(point.reshape(1, 2))[0]
+        rng = float(np.hypot(rel[0], rel[1]))
+        bearing = wrap_angle(math.atan2(rel[1], rel[0]) - self.axis_rad) if rng > 1e-9 else 0.0
+        b = min(max(bearing, -self.half_angle_rad), self.half_angle_rad)
+        r = min(max(rng, self.min_range_m), self.max_range_m)
+        if b == bearing and r == rng:
+            return point.copy()
+        a = b + self.axis_rad
+        return robot.transform_points(np.array([[r * math.cos(a), r * math.sin(a)]]))[0]
+
+
+@dataclass(frozen=True)
+class TeacherOutput:
+    """What the teacher does at one instant: the cube (None when hidden) and the colour shown."""
+
+    cube: CubePose | None
+    colour: Colour
+    phase: TeacherPhase
+
+
+@dataclass(frozen=True, eq=False)
+class Corner:
+    """A border vertex walked as a corner: arc length ``s`` (m), ``point`` (2,), unit directions
+    of the edges in and out, whether it is the end of the loop (the first vertex again, a corner
+    or not: ``sharp``)."""
+
+    s: float
+    point: FloatArray
+    e_in: FloatArray
+    e_out: FloatArray
+    final: bool
+    sharp: bool = True
+
+
+class BorderPath:
+    """The closed border as an arc-length parametrised path walked twice from vertex 0, sampled
+    every ``spacing`` metres, with its corners (turns sharper than ``corner_angle_deg``)."""
+
+    def __init__(self, polygon: FloatArray, corner_angle_deg: float = 30.0, spacing: float = 0.01) -> None:
+        poly = distinct_vertices(polygon)
+        self.polygon = poly
+        self.length = perimeter(poly)
+        one = resample_polyline(poly, spacing, closed=True)
+        pts = np.vstack([one[:-1], one[:-1], one[-1:]])
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        self.s = np.concatenate([[0.0], np.cumsum(seg)])
+        self.points = pts
+        ccw = signed_area(poly) > 0
+        tangent = np.gradient(pts, axis=0)
+        tangent /= np.maximum(np.hypot(*tangent.T), 1e-12)[:, None]
+        self.tangent = tangent
+        left = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+        # Inward normals: the polygon's orientation tells which side of the walking direction is in.
+        self.inward = left if ccw else -left
+        edges = np.roll(poly, -1, axis=0) - poly
+        units = edges / np.hypot(*edges.T)[:, None]
+        vertex_s = np.concatenate([[0.0], np.cumsum(np.hypot(*edges.T))])
+        corners = []
+        for i in range(1, len(poly) + 1):
+            e_in, e_out = units[i - 1], units[i % len(poly)]
+            turn = abs(wrap_angle(math.atan2(e_out[1], e_out[0]) - math.atan2(e_in[1], e_in[0])))
+            final = i == len(poly)
+            sharp = turn > math.radians(corner_angle_deg)
+            if final or sharp:
+                corners.append(Corner(float(vertex_s[i]), poly[i % len(poly)].copy(), e_in, e_out, final, sharp))
+        self.corners = tuple(corners)
+        self.first_direction = units[0]
+
+    def at(self, s: float) -> FloatArray:
+        s = min(max(s, 0.0), float(self.s[-1]))
+        return np.array([np.interp(s, self.s, self.points[:, 0]), np.interp(s, self.s, self.points[:, 1])])
+
+    def index(self, s: float) -> int:
+        k = int(np.searchsorted(self.s, s))
+        return min(len(self.s) - 1, max(0, k))
+
+    def project(self, point: FloatArray, s_lo: float, s_hi: float) -> tuple[float, float]:
+        """(arc length, distance) of the path sample nearest ``point`` within [s_lo, s_hi]."""
+        i0, i1 = self.index(s_lo), self.index(s_hi) + 1
+        d = np.hypot(*(self.points[i0:i1] - point).T)
+        k = int(np.argmin(d))
+        return float(self.s[i0 + k]), float(d[k])
+
+    def tangent_at(self, s: float) -> FloatArray:
+        """The unit walking direction (2,) at arc length ``s``."""
+        out: FloatArray = self.tangent[self.index(s)]
+        return out
+
+
+class Teacher:
+    """The simulated person (see the module docstring). Call ``update`` once per camera frame.
+
+    ``robot_stop_m``: the distance at which the robot's controller stops short of the target
+    (the teacher knows how close the robot comes); ``free_at(point)``: whether the cube may be
+    put at a map point (None: anywhere).
+    """
+
+    def __init__(
+        self,
+        config: TeacherConfig,
+        border: FloatArray,
+        keep_off: KeepOffSide,
+        cube: CubeModel,
+        colour_ids: dict[Colour, int],
+        view: ViewCone,
+        rng: np.random.Generator,
+        robot_stop_m: float = 0.5,
+        cancel_at_s: float | None = None,
+        free_at: Callable[[FloatArray], bool] | None = None,
+    ) -> None:
+        self.config = config
+        self.path = BorderPath(border, config.corner_angle_deg)
+        self.keep_off = keep_off
+        self.cube = cube
+        self.view = view
+        self.cancel_at_s = cancel_at_s
+        hold = config.corner_hold_m if config.corner_hold_m is not None else robot_stop_m + 0.01
+        self.hold_m = max(hold, view.min_range_m)
+        self._free_at = free_at
+        self._rng = rng
+        self._orientations = {c: self._base_orientation(cube, c, colour_ids) for c in Colour}
+        self.phase = TeacherPhase.LEAD
+        self.colour = Colour.GREEN
+        self._manoeuvre = _Manoeuvre.FOLLOW
+        self._pos: FloatArray | None = None
+        self._t: float | None = None
+        self._s_robot = 0.0
+        self._corner = 0
+        self._approach: FloatArray | None = None
+        self._swing: tuple[FloatArray, float, float, float] | None = None  # centre, radius, angle, end
+        self._pending: tuple[float, TeacherPhase] | None = None
+        self._still_anchor: FloatArray | None = None
+        self._still_since = 0.0
+        self._placement = config.placement_noise_m * self._normal(2)
+        self._face_err = math.radians(config.face_angle_noise_deg) * float(rng.standard_normal())
+        self._keep_off_point: FloatArray | None = None
+        self.log: list[tuple[float, str]] = []
+
+    def _normal(self, n: int) -> FloatArray:
+        return np.asarray(self._rng.standard_normal(n), dtype=np.float64)
+
+    @staticmethod
+    def _base_orientation(cube: CubeModel, colour: Colour, colour_ids: dict[Colour, int]) -> FloatArray:
+        """presented_from_cube: the rotation that turns a face of ``colour`` towards +x (then yawed
+        towards the robot) with a perpendicular face on top. The top colour is the least harmful
+        should the camera, looking down from close by, take the top face for the shown one: red
+        above green (red is ignored while guiding), red above blue, blue above red (blue is
+        ignored in Keep Off)."""
+        fronts = cube.face_for(colour_ids[colour])
+        if not fronts:
+            raise ConfigError(f"cube: no face carries the {colour.value} marker id {colour_ids[colour]}")
+        front = np.asarray(cube.faces[fronts[0]].normal, dtype=np.float64)
+        preference = {
+            Colour.GREEN: (Colour.RED, Colour.BLUE),
+            Colour.BLUE: (Colour.RED, Colour.GREEN),
+            Colour.RED: (Colour.BLUE, Colour.GREEN),
+        }[colour]
+        top = None
+        for other in preference:
+            for i in cube.face_for(colour_ids[other]):
+                n = np.asarray(cube.faces[i].normal, dtype=np.float64)
+                if top is None and abs(float(n @ front)) < 1e-6:
+                    top = n
+        if top is None:
+            raise ConfigError("cube: expected faces perpendicular to each other, as on a cube")
+        side = np.cross(top, front)
+        # Columns: the presented frame's axes (x towards the robot, z up) in the cube frame.
+        cube_from_presented = np.column_stack([front, side, top])
+        out: FloatArray = cube_from_presented.T
+        return out
+
+    def progress_fraction(self) -> float:
+        """How far the teacher's work is, 0..1: leading 0-0.1, one loop 0.1-0.9, the keep-off
+        side 0.9-1 (for progress bars)."""
+        if self.phase is TeacherPhase.LEAD:
+            return 0.0
+        if self.phase is TeacherPhase.RECORD:
+            done = self._s_robot / max(self.path.length, 1e-9)
+            return 0.1 + 0.8 * min(1.0, max(0.0, done))
+        if self.phase is TeacherPhase.FINISH:
+            return 0.9
+        return 0.95
+
+    @property
+    def keep_off_point(self) -> FloatArray | None:
+        """Where the teacher put the cube to show the keep-off side (map frame, m), once chosen."""
+        return self._keep_off_point
+
+    def update(self, t: float, robot: Pose2D) -> TeacherOutput:
+        """The cube and colour at time ``t`` (s), reacting to the robot's true pose."""
+        cfg = self.config
+        dt = 0.0 if self._t is None else max(0.0, t - self._t)
+        self._t = t
+        if self._pos is None:
+            self._pos = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
+        self._note_stillness(t, robot)
+        hidden = cfg.hide_at_s is not None and cfg.hide_at_s <= t < cfg.hide_at_s + cfg.hide_for_s
+        if self.cancel_at_s is not None and t >= self.cancel_at_s and self.phase is not TeacherPhase.CANCELLED:
+            self._set_phase(t, TeacherPhase.CANCELLED)
+            self._pending = None
+        if not hidden:
+            self._advance(t, dt, robot)
+        # A cube put down on the floor (keep-off side shown, or cancelled) lies still.
+        if self.phase not in (TeacherPhase.HOLD, TeacherPhase.CANCELLED):
+            self._wander(dt)
+        if hidden:
+            return TeacherOutput(None, self.colour, self.phase)
+        return TeacherOutput(self._cube_pose(robot), self.colour, self.phase)
+
+    # ------------------------------------------------------------------ behaviour
+
+    def _set_phase(self, t: float, phase: TeacherPhase) -> None:
+        self.phase = phase
+        self.colour = {
+            TeacherPhase.LEAD: Colour.GREEN,
+            TeacherPhase.RECORD: Colour.BLUE,
+            TeacherPhase.FINISH: Colour.RED,
+            TeacherPhase.HOLD: Colour.RED,
+            TeacherPhase.CANCELLED: Colour.GREEN,
+        }[phase]
+        self.log.append((t, f"{phase.value}: shows {self.colour.value}"))
+
+    def _note_stillness(self, t: float, robot: Pose2D) -> None:
+        here = robot.xy
+        if self._still_anchor is None or float(np.hypot(*(here - self._still_anchor))) > 0.005:
+            self._still_anchor, self._still_since = here, t
+
+    def _robot_still(self, t: float) -> bool:
+        return t - self._still_since >= 1.0
+
+    def _reached(self, t: float, robot: Pose2D, point: FloatArray) -> bool:
+        """The robot stands on ``point``: within ``corner_reach_m``, or stopped close by (it may
+        stop a little short when the cube cannot be held nearer)."""
+        d = float(np.hypot(*(robot.xy - point)))
+        return d <= self.config.corner_reach_m or (self._robot_still(t) and d <= 0.25)
+
+    def _advance(self, t: float, dt: float, robot: Pose2D) -> None:
+        assert self._pos is not None
+        if self._pending is not None and t >= self._pending[0]:
+            self._set_phase(t, self._pending[1])
+            self._pending = None
+            self._manoeuvre = _Manoeuvre.FOLLOW
+            if self.phase is TeacherPhase.FINISH:
+                self._keep_off_point = self._choose_keep_off_point(robot.xy)
+        if self.phase is TeacherPhase.LEAD:
+            desired = self._lead(t, dt, robot)
+        elif self.phase is TeacherPhase.RECORD:
+            desired = self._record(t, dt, robot)
+        elif self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD):
+            assert self._keep_off_point is not None
+            desired = self._keep_off_point
+        else:
+            desired = self._pos
+        self._walk_to(self.view.clamp(robot, desired), dt)
+        point = self._keep_off_point
+        if self.phase is TeacherPhase.FINISH and point is not None and float(np.hypot(*(self._pos - point))) < 0.01:
+            self._set_phase(t, TeacherPhase.HOLD)
+
+    def _walk_to(self, target: FloatArray, dt: float) -> None:
+        assert self._pos is not None
+        step = target - self._pos
+        dist = float(np.hypot(*step))
+        reach = self.config.speed_m_s * dt
+        self._pos = target.copy() if dist <= reach else self._pos + step * (reach / dist)
+
+    def _lead(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
+        """Green: to the first vertex as to a corner, then around it onto the first edge."""
+        cfg = self.config
+        start = self.path.at(0.0)
+        if self._manoeuvre is _Manoeuvre.SWING:
+            return self._swing_step(dt, on_done=lambda: self._begin_wait(t, TeacherPhase.RECORD))
+        if self._manoeuvre is _Manoeuvre.WAIT:
+            return self._pos if self._pos is not None else start
+        here = robot.xy
+        gap = float(np.hypot(*(start - here)))
+        # The cube on the line from the robot through the start, so the robot drives straight at
+        # it; the line is frozen near the start, where its direction would become erratic.
+        if self._approach is None or gap > 0.25:
+            self._approach = (start - here) / gap if gap > 1e-9 else self.path.first_direction.copy()
+        desired = start + min(cfg.lead_m - gap, self.hold_m) * self._approach
+        if self._reached(t, robot, start):
+            self._start_swing(
+                robot,
+                self._approach,
+                self.path.first_direction,
+                on_straight=lambda: self._begin_wait(t, TeacherPhase.RECORD),
+                min_turn_deg=_START_ALIGN_DEG,
+            )
+        return desired
+
+    def _record(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
+        """Blue: ahead of the robot along the border, holding and swinging at corners."""
+        cfg = self.config
+        path = self.path
+        here = robot.xy
+        s, _ = path.project(here, self._s_robot - 0.2, self._s_robot + cfg.lead_m + 0.5)
+        self._s_robot = max(self._s_robot, s)
+        if self._manoeuvre is _Manoeuvre.WAIT:
+            return self._pos if self._pos is not None else here
+        if self._manoeuvre is _Manoeuvre.SWING:
+            return self._swing_step(dt, on_done=self._next_corner)
+        corner = path.corners[self._corner]
+        s_goal = self._s_robot + cfg.lead_m
+        if s_goal <= corner.s or not corner.sharp:
+            # Out on the tangent of a point a little ahead, not on the border itself: a follower
+            # chasing a point on a curve cuts inside it by about lead²/2R, one chasing along the
+            # tangent keeps to the curve.
+            a = min(_TANGENT_ANCHOR_M, cfg.lead_m)
+            desired = path.at(self._s_robot + a) + (cfg.lead_m - a) * path.tangent_at(self._s_robot + a)
+        else:
+            desired = corner.point + min(s_goal - corner.s, self.hold_m) * corner.e_in
+        # Progress guards against taking the end of the loop (the first vertex) for reached at
+        # the start, or a corner for reached from across a narrow part of the polygon.
+        near = self._s_robot >= corner.s - 3.5 * cfg.corner_reach_m
+        if not corner.sharp:
+            # The loop closes on a smooth stretch: red once the robot is round, without a stop.
+            if self._s_robot >= corner.s - cfg.corner_reach_m:
+                self._begin_wait(t, TeacherPhase.FINISH)
+        elif near and (not corner.final or self._s_robot > 0.5 * path.length) and self._reached(t, robot, corner.point):
+            if corner.final:
+                self._begin_wait(t, TeacherPhase.FINISH)
+            else:
+                self._start_swing(robot, corner.e_in, corner.e_out, on_straight=self._next_corner)
+        return desired
+
+    def _next_corner(self) -> None:
+        self._manoeuvre = _Manoeuvre.FOLLOW
+        self._corner = min(self._corner + 1, len(self.path.corners) - 1)
+        self._s_robot = max(self._s_robot, self.path.corners[self._corner - 1].s if self._corner else 0.0)
+
+    def _begin_wait(self, t: float, phase: TeacherPhase) -> None:
+        self._manoeuvre = _Manoeuvre.WAIT
+        self._pending = (t + self.config.reaction_s, phase)
+
+    def _start_swing(
+        self,
+        robot: Pose2D,
+        e_in: FloatArray,
+        e_out: FloatArray,
+        on_straight: Callable[[], None],
+        min_turn_deg: float | None = None,
+    ) -> None:
+        """Carry the cube around the robot (standing on the corner) from where it is to the
+        direction ``e_out``, at the cube's present distance: the robot turns on the spot."""
+        assert self._pos is not None
+        a_in = math.atan2(e_in[1], e_in[0])
+        a_out = math.atan2(e_out[1], e_out[0])
+        limit = self.config.corner_angle_deg if min_turn_deg is None else min_turn_deg
+        if abs(wrap_angle(a_out - a_in)) < math.radians(limit):
+            on_straight()
+            return
+        rel = self._pos - robot.xy
+        a0 = math.atan2(rel[1], rel[0])
+        radius = min(max(float(np.hypot(*rel)), self.view.min_range_m + 0.02), self.view.max_range_m)
+        self._manoeuvre = _Manoeuvre.SWING
+        # The way round the corner, not the shorter way from wherever the cube happens to be.
+        turn = wrap_angle(a_out - a_in)
+        a1 = a0 + wrap_angle(a_out - a0)
+        if turn > 0 and a1 < a0:
+            a1 += 2 * math.pi
+        elif turn < 0 and a1 > a0:
+            a1 -= 2 * math.pi
+        self._swing = (robot.xy.copy(), radius, a0, a1)
+
+    def _swing_step(self, dt: float, on_done: Callable[[], None]) -> FloatArray:
+        assert self._swing is not None and self._pos is not None
+        centre, r, a, a_end = self._swing
+        target = centre + r * np.array([math.cos(a), math.sin(a)])
+        # The angle advances only once the cube has caught up with it: a walking pace on the arc.
+        if float(np.hypot(*(self._pos - target))) < 0.02:
+            step = self.config.speed_m_s * dt / r
+            a = a_end if abs(a_end - a) <= step else a + math.copysign(step, a_end - a)
+            self._swing = (centre, r, a, a_end)
+            target = centre + r * np.array([math.cos(a), math.sin(a)])
+            if a == a_end:
+                on_done()
+        return target
+
+    def _wander(self, dt: float) -> None:
+        cfg = self.config
+        if dt <= 0:
+            return
+        rho = math.exp(-dt / cfg.placement_tau_s)
+        q = math.sqrt(1.0 - rho * rho)
+        self._placement = rho * self._placement + q * cfg.placement_noise_m * self._normal(2)
+        rho = math.exp(-dt / cfg.face_angle_tau_s)
+        q = math.sqrt(1.0 - rho * rho)
+        self._face_err = rho * self._face_err + q * math.radians(cfg.face_angle_noise_deg) * float(
+            self._rng.standard_normal()
+        )
+
+    def _cube_pose(self, robot: Pose2D) -> CubePose:
+        assert self._pos is not None
+        pos = self._pos + self._placement
+        yaw = math.atan2(robot.y - pos[1], robot.x - pos[0]) + self._face_err
+        c, s = math.cos(yaw), math.sin(yaw)
+        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        rot = rz @ self._orientations[self.colour]
+        return CubePose(float(pos[0]), float(pos[1]), 0.5 * self.cube.size_m, rot)
+
+    def _choose_keep_off_point(self, robot: FloatArray) -> FloatArray:
+        """A point ``keep_off_offset_m`` off the border on the keep-off side, as near the cube as
+        possible (the robot stands at the border's first vertex and turns towards it), but far
+        enough from the robot that the camera sees the cube's side, not mostly its top."""
+        assert self._pos is not None
+        cfg = self.config
+        min_gap = self.view.min_range_m + 0.15
+        path = self.path
+        inside = self.keep_off is KeepOffSide.INSIDE
+        n_one = path.index(path.length)
+        idx = np.arange(0, n_one, 5)
+        noise = cfg.keep_off_noise_m * self._normal(2)
+        for scale in (1.0, 0.7, 0.5, 0.35):
+            offset = cfg.keep_off_offset_m * scale
+            normals = path.inward[idx] if inside else -path.inward[idx]
+            cands = path.points[idx] + offset * normals + noise
+            order = np.argsort(np.hypot(*(cands - self._pos).T))
+            for k in order[:200]:
+                p = cands[k]
+                if point_in_polygon(p, path.polygon) != inside or float(np.hypot(*(p - robot))) < min_gap:
+                    continue
+                clear = float(point_segment_distances(p.reshape(1, 2), path.polygon)[0])
+                if clear >= 0.6 * offset and self._is_free(p):
+                    return np.asarray(p, dtype=np.float64)
+        if inside:
+            return interior_point(path.polygon)
+        return path.points[0] - 0.3 * path.inward[0]
+
+    def _is_free(self, p: FloatArray) -> bool:
+        return True if self._free_at is None else bool(self._free_at(p))
