@@ -1,18 +1,20 @@
-"""The bridge's step-wise simulation is the simulator: stepped by hand with an in-process teaching
-session, it reproduces ``run_scenario`` exactly (same seeds, same order within a tick)."""
+"""The bridge's loop without ROS (``ros.bridge.advance``): with a teaching session that answers
+each frame before the tick, as the node does in lock-step, it reproduces ``run_scenario``
+exactly; a stalled camera stops the base through the command timeout."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
-from virtual_borders.errors import ConfigError
 from virtual_borders.interfaces.markers import MarkerInterface
-from virtual_borders.ros.simstep import SteppedSimulation, as_bgr, pace_sleep_s
+from virtual_borders.ros.bridge import advance, as_bgr, pace_sleep_s, summary
 from virtual_borders.sim.runner import run_scenario
 from virtual_borders.sim.scenario import Scenario, scenario_from_dict
+from virtual_borders.sim.stepper import CameraFrame, SteppedSimulation
 from virtual_borders.teaching.events import OutcomeKind
 from virtual_borders.teaching.session import TeachingSession
 
@@ -28,62 +30,71 @@ SCENARIO = {
 }
 
 
-def stepped_run(scenario: Scenario) -> TeachingSession:
-    sim = SteppedSimulation(scenario)
-    iface = MarkerInterface(sim.intrinsics, sim.mount, sim.marker_config)
-    session = TeachingSession(iface, sim.mount, scenario.teaching, prior=sim.prior)
-    v = omega = 0.0
-    cmd_t = -math.inf
-    while sim.t < scenario.time_limit_s:
-        if sim.camera_due():
-            frame = sim.frame()
-            step = session.step(frame.t, sim.estimate(), frame.image)
-            v, omega, cmd_t = step.command.v, step.command.omega, frame.t
-            if session.outcome is not None:
-                break
-        assert sim.tick(v, omega, sim.t - cmd_t <= sim.command_timeout_s) == ""
-    return session
+class LockstepNode:
+    """Stands in for ``vborders ros teach`` in lock-step: each frame it is sent is handled (and
+    its cmd_vel stamped with the simulated time it arrived) before the bridge ticks on."""
+
+    def __init__(self, sim: SteppedSimulation, scenario: Scenario) -> None:
+        self.sim = sim
+        iface = MarkerInterface(sim.intrinsics, sim.mount, sim.marker_config)
+        self.session = TeachingSession(iface, sim.mount, scenario.teaching, prior=sim.prior)
+        self.cmd = (0.0, 0.0, -math.inf)
+        self.frames: list[CameraFrame] = []
+
+    def send(self, frame: CameraFrame) -> None:
+        self.frames.append(frame)
+        step = self.session.step(frame.t, frame.estimate, frame.image)
+        self.cmd = (step.command.v, step.command.omega, self.sim.t)
+
+    def command(self) -> tuple[float, float, float]:
+        return self.cmd
 
 
 @pytest.mark.slow
-def test_stepped_simulation_reproduces_run_scenario() -> None:
+def test_the_bridge_loop_in_lockstep_reproduces_run_scenario() -> None:
     scenario = scenario_from_dict(SCENARIO)
     reference = run_scenario(scenario)
     assert reference.outcome is OutcomeKind.DONE, reference.reason
-    session = stepped_run(scenario)
+    sim = SteppedSimulation(scenario)
+    node = LockstepNode(sim, scenario)
+    while node.session.outcome is None and sim.t < scenario.time_limit_s:
+        assert advance(sim, node.send, node.command) is None
+    session = node.session
     assert session.outcome is not None and session.outcome.kind is OutcomeKind.DONE
     assert session.border is not None and reference.border is not None
     assert np.array_equal(session.border.polygon, reference.border.polygon)
     assert np.array_equal(session.border.seed, reference.border.seed)
     assert session.posterior == reference.posterior
+    path = [(f.t, f.true_pose.x, f.true_pose.y, f.true_pose.theta, f.v, f.omega) for f in node.frames]
+    assert np.array_equal(np.array(path), reference.true_path)
 
 
-def test_restart_begins_a_new_trial_at_the_start_pose() -> None:
+def test_a_stalled_camera_sends_nothing_and_the_base_stops() -> None:
     scenario = scenario_from_dict(SCENARIO)
     sim = SteppedSimulation(scenario)
-    assert sim.ground_truth.values_at([[2.6, 1.7]]).tolist() == [100]
-    assert sim.prior.values_at([[2.6, 1.7]]).tolist() == [0]
-    for _ in range(120):
-        if sim.camera_due():
-            sim.frame()
-        sim.tick(0.3, 0.0, True)
-    moved = sim.robot.pose
-    assert moved.x > scenario.start_pose.x + 0.3
-    t = sim.t
-    sim.restart()
-    assert sim.trial == 1 and sim.t == t and sim.trial_time == 0.0
-    assert sim.robot.pose == scenario.start_pose and sim.robot.v == 0.0
-    assert sim.camera_due()
-    frame = sim.frame()
-    assert frame.t == t and frame.image.shape == (sim.intrinsics.height, sim.intrinsics.width)
-    assert frame.teacher_phase == "lead" and frame.colour == "green"
+    node = LockstepNode(sim, scenario)
+    while sim.t < 8.0:
+        advance(sim, node.send, node.command)
+    assert sim.robot.v > 0.05  # following the green cube
+    sent = len(node.frames)
+    while sim.t < 9.5:
+        advance(sim, node.send, node.command, dropped=True)
+    assert len(node.frames) == sent
+    assert sim.robot.v == 0.0 and sim.robot.omega == 0.0  # the last command went stale
+    while sim.t < 10.0:
+        advance(sim, node.send, node.command)
+    # Frames flow again, on the camera's schedule (the stalled ones were taken, not queued).
+    assert len(node.frames) > sent
+    assert node.frames[sent].t >= 9.5 - 1.0 / scenario.camera.rate_hz
 
 
-def test_bad_start_and_helpers() -> None:
-    with pytest.raises(ConfigError, match="start_pose"):
-        SteppedSimulation(scenario_from_dict({**SCENARIO, "start_pose": [0.1, 0.1, 0.0]}))
+def test_helpers() -> None:
     grey = np.arange(6, dtype=np.uint8).reshape(2, 3)
     bgr = as_bgr(grey)
     assert bgr.shape == (2, 3, 3) and np.array_equal(bgr[..., 1], grey)
     assert pace_sleep_s(2.0, 0.5, 1.0) == pytest.approx(1.5)
     assert pace_sleep_s(2.0, 0.5, 4.0) == 0.0
+    assert pace_sleep_s(2.0, 0.5, math.inf) == 0.0
+    doc: dict[str, Any] = summary(SteppedSimulation(scenario_from_dict(SCENARIO)))
+    assert doc["scenario"] == "ros_rect" and doc["map"] == "lab" and doc["keep_off"] == "inside"
+    assert doc["border_m"] == pytest.approx(6.8)

@@ -8,6 +8,9 @@ ground-truth posterior on ``~ground_truth`` (latched), the teacher's phase on ``
 Subscribes ``cmd_vel`` (geometry_msgs/Twist; commands older than the base's timeout stop it, as
 the Kobuki's watchdog does). Service ``~restart`` (std_srvs/Trigger) begins a new trial.
 
+The world itself is ``sim.stepper.SteppedSimulation``, the one ``vborders simulate`` drives with an
+in-process session; ``advance`` is this loop's tick without ROS.
+
 Why simulated time: the bridge owns the clock, so it can run faster than real time and still be
 faithful. With ``--lockstep`` it waits after each camera frame until the teaching node reports it
 handled (``/virtual_borders/frame_done``), so no frame is dropped however slow the machine; the node
@@ -19,13 +22,19 @@ from __future__ import annotations
 
 import importlib
 import json
+import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
+from ..sim.stepper import CameraFrame, Collision, SteppedSimulation
+from ..sim.teacher import TeacherPhase
 from .convert import (
     Encoding,
     fill_camera_info,
@@ -37,7 +46,6 @@ from .convert import (
     velocity_from_twist,
 )
 from .node import import_rospy
-from .simstep import CameraFrame, SteppedSimulation, as_bgr, pace_sleep_s, summary
 
 SIM_NODE_NAME = "virtual_borders_sim"
 # ROS time 0 means "no time" (and tf's "latest"): simulated second s is published as s + this.
@@ -63,6 +71,62 @@ class SimBridgeOptions:
     map_frame: str = "map"
     odom_frame: str = "odom"
     base_frame: str = "base_link"
+
+
+# What the loop reads before each tick: the latest cmd_vel (v m/s, omega rad/s) and the simulated
+# time it arrived (s).
+CommandSource = Callable[[], tuple[float, float, float]]
+
+
+def advance(
+    sim: SteppedSimulation,
+    send: Callable[[CameraFrame], None],
+    command: CommandSource,
+    dropped: bool = False,
+) -> Collision | None:
+    """One tick of the bridge's loop, without ROS: the camera frame due now goes to ``send``
+    (unless the camera is stalled, ``dropped``: the frame is still taken, so the world moves on as
+    it would, but never sent), then the base steps under ``command()``, which stops it once older
+    than the base's command timeout. In lock-step ``send`` returns after the teaching node
+    answered, so its command drives this very tick, as in ``sim.runner.run_scenario``."""
+    if sim.camera_due():
+        frame = sim.frame()
+        if not dropped:
+            send(frame)
+    v, omega, cmd_t = command()
+    return sim.tick(v, omega, sim.fresh(cmd_t))
+
+
+def as_bgr(image: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """A grey frame (H, W) as BGR (H, W, 3)."""
+    return np.ascontiguousarray(np.repeat(image[:, :, None], 3, axis=2))
+
+
+def pace_sleep_s(sim_elapsed: float, wall_elapsed: float, speed: float) -> float:
+    """How long to sleep (wall s) so that simulated time runs at ``speed`` x the wall clock."""
+    if not (math.isfinite(speed) and speed > 0):
+        return 0.0
+    return max(0.0, sim_elapsed / speed - wall_elapsed)
+
+
+def summary(sim: SteppedSimulation) -> dict[str, Any]:
+    """A short description for the bridge's log."""
+    sc = sim.scenario
+    mc = sim.marker_config
+    return {
+        "scenario": sc.name,
+        "map": "lab" if sc.map_path is None else str(sc.map_path),
+        "border_m": round(sc.border_length_m, 2),
+        "keep_off": sc.keep_off.value,
+        "camera_hz": sc.camera.rate_hz,
+        "physics_hz": sc.robot.physics_hz,
+        "markers": {
+            "dictionary": mc.dictionary,
+            "ids": list(mc.ids),
+            "marker_length_m": mc.marker_length_m,
+            "cube_size_m": mc.cube_size_m,
+        },
+    }
 
 
 class SimBridge:
@@ -93,7 +157,8 @@ class SimBridge:
         self._done = threading.Condition()
         self._done_stamp = -1.0
         self._restart = False
-        self._phase = ""
+        self._phase: TeacherPhase | None = None
+        self._warned_late = False
 
         self._clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self._tf = tf2_ros.TransformBroadcaster()
@@ -151,7 +216,6 @@ class SimBridge:
             self._wait_for_node()
         wall0 = time.monotonic()
         sim0 = self.sim.t
-        warned_late = False
         while not rospy.is_shutdown():
             with self._lock:
                 if self._restart:
@@ -167,27 +231,30 @@ class SimBridge:
                 # Nothing to wait for: run at the wall clock's pace, as the stall would on a robot,
                 # so the other nodes' timers see the time pass.
                 time.sleep(sim.dt)
-            if sim.camera_due():
-                frame = sim.frame()
-                # A stalled camera: the frame is taken (the world moves on) but never sent.
-                if not dropped:
-                    self._publish_frame(frame, stamp)
-                    if opts.lockstep and not self._wait_handled(stamp.to_sec()) and not warned_late:
-                        warned_late = True
-                        rospy.logwarn(
-                            "the teaching node did not report frame %.3f within %.1f s (wall); going on",
-                            stamp.to_sec(), opts.lockstep_timeout_s,
-                        )
-            with self._lock:
-                v, omega = self._cmd
-                fresh = sim.t - self._cmd_t <= sim.command_timeout_s
-            collided = sim.tick(v, omega, fresh)
-            if collided:
-                rospy.logerr_throttle(5.0, collided)
+            collision = advance(sim, self._send, self._command, dropped)
+            if collision is not None:
+                rospy.logerr_throttle(5.0, f"{collision.message}: the base stopped")
             if not opts.lockstep:
                 pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
                 if pause > 0:
                     time.sleep(pause)
+
+    def _send(self, frame: CameraFrame) -> None:
+        """Publish a frame; in lock-step, return once the teaching node reported it handled."""
+        stamp = self._stamp(frame.t)
+        self._publish_frame(frame, stamp)
+        opts = self.options
+        if opts.lockstep and not self._wait_handled(stamp.to_sec()) and not self._warned_late:
+            self._warned_late = True
+            self._rospy.logwarn(
+                "the teaching node did not report frame %.3f within %.1f s (wall); going on",
+                stamp.to_sec(),
+                opts.lockstep_timeout_s,
+            )
+
+    def _command(self) -> tuple[float, float, float]:
+        with self._lock:
+            return self._cmd[0], self._cmd[1], self._cmd_t
 
     def _dropped(self, trial_time: float) -> bool:
         d = self.options.camera_dropout
@@ -207,8 +274,11 @@ class SimBridge:
             self._done_sub.get_num_connections() == 0 or self._image_pub.get_num_connections() == 0
         ):
             if time.monotonic() > deadline:
-                rospy.logwarn("no teaching node (%s, camera subscriber) after %.0f s; running anyway",
-                              self.options.frame_done_topic, self.options.wait_for_node_s)
+                rospy.logwarn(
+                    "no teaching node (%s, camera subscriber) after %.0f s; running anyway",
+                    self.options.frame_done_topic,
+                    self.options.wait_for_node_s,
+                )
                 return
             # Keep the clock visible while waiting (the latched map is already out).
             self._clock_pub.publish(self._Clock(clock=self._stamp(self.sim.t)))
@@ -252,9 +322,9 @@ class SimBridge:
         image = frame.image if self._encoding is Encoding.MONO8 else as_bgr(frame.image)
         self._image_pub.publish(fill_image_msg(self._Image(), image, self._encoding, CAMERA_FRAME, stamp))
         self._info_pub.publish(fill_camera_info(self._CameraInfo(), self.sim.intrinsics, CAMERA_FRAME, stamp))
-        if frame.teacher_phase != self._phase:
-            self._phase = frame.teacher_phase
-            self._teacher_pub.publish(self._String(data=f"{frame.teacher_phase} {frame.colour}"))
+        if frame.phase is not self._phase:
+            self._phase = frame.phase
+            self._teacher_pub.publish(self._String(data=f"{frame.phase.value} {frame.colour.value}"))
 
 
 def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:

@@ -1,11 +1,14 @@
 """Running one scenario: the real teaching stack in the loop with the simulated world.
 
-Per physics tick (``robot.physics_hz``): the base follows the last command within its limits,
-odometry integrates the motion with noise, and the robot disc is checked against the map (a
-collision ends the trial FAILED). Per camera frame (``camera.rate_hz``): the teacher reacts to the
-robot's true pose, the camera renders the frame from the true pose, and the teaching session
-steps on the frame and the *estimated* pose (``map_from_odom ∘ odom_from_base``); its command
-holds until the next frame. The localizer corrects ``map_from_odom`` at its own rate.
+The world is ``stepper.SteppedSimulation`` (the same one the ROS bridge drives); this module closes
+the loop with an in-process ``TeachingSession`` and keeps the record. Per physics tick
+(``robot.physics_hz``): the base follows the last command within its limits, odometry integrates
+the motion with noise, and the robot disc is checked against the map (a collision ends the trial
+FAILED). Per camera frame (``camera.rate_hz``): the teacher reacts to the robot's true pose, the
+camera renders the frame from the true pose, and the teaching session steps on the frame and the
+*estimated* pose (``map_from_odom ∘ odom_from_base``); its command holds until the next frame
+(and for at most the base's ``command_timeout_s``). The localizer corrects ``map_from_odom`` at
+its own rate.
 
 The wall clock (``time.perf_counter``) is read here only, to report how fast the run was; the
 simulation itself runs on simulated time.
@@ -23,19 +26,26 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.border import Border
-from ..core.fusion import apply_border
 from ..core.geometry import FloatArray, Pose2D, perimeter
 from ..core.grid import OccupancyGrid
 from ..core.metrics import border_deviation, iou, jaccard
-from ..errors import ConfigError
 from ..teaching.config import BorderSource, KeepOffMethod
 from ..teaching.events import OutcomeKind, TeachingState
-from .camera import CameraRenderer, CubePose, build_floor_texture, cube_model_from_layout
-from .noise import Localizer, Odometry
-from .robot import DiffDriveRobot
-from .scenario import Scenario, marker_config
-from .teacher import Colour, Teacher, TeacherPhase, ViewCone
-from .world import CollisionChecker, World, lab_world, map_world
+from .scenario import Scenario
+from .stepper import CameraFrame, SteppedSimulation, load_world
+from .teacher import Colour, TeacherPhase
+from .world import World
+
+__all__ = [
+    "AnimationFrame",
+    "Progress",
+    "ProgressCallback",
+    "TimedEvent",
+    "Timing",
+    "TrialResult",
+    "load_world",
+    "run_scenario",
+]
 
 
 @dataclass(frozen=True)
@@ -196,10 +206,6 @@ class TrialResult:
 ProgressCallback = Callable[[Progress], None]
 
 
-def load_world(scenario: Scenario) -> World:
-    return lab_world() if scenario.map_path is None else map_world(scenario.map_path)
-
-
 def run_scenario(
     scenario: Scenario,
     progress: ProgressCallback | None = None,
@@ -211,66 +217,20 @@ def run_scenario(
     demo's GIF); None keeps none.
     """
     wall0 = time.perf_counter()
-    world = load_world(scenario)
-    prior = world.prior
-    _check_fits(scenario, world)
+    sim = SteppedSimulation(scenario)
+    prior = sim.prior
 
-    from ..interfaces.cube import cube_face_markers
     from ..interfaces.markers import MarkerInterface
     from ..teaching.session import TeachingSession
 
-    seeds = np.random.SeedSequence(scenario.seed).spawn(6)
-    rng_odom, rng_loc, rng_teacher, rng_cam, rng_tex, _spare = (np.random.default_rng(s) for s in seeds)
-
-    rc = scenario.robot
-    checker = CollisionChecker(prior, rc.radius_m)
-    if checker.collides(scenario.start_pose.x, scenario.start_pose.y):
-        raise ConfigError(
-            f"{scenario.where('start_pose')}: expected a free start, got the robot (radius "
-            f"{rc.radius_m} m) overlapping an obstacle at ({scenario.start_pose.x}, {scenario.start_pose.y})"
-        )
-    dt = 1.0 / rc.physics_hz
-    robot = DiffDriveRobot(scenario.start_pose, rc)
-    odom = Odometry(scenario.noise.odometry, rng_odom, dt)
-    loc_cfg = scenario.noise.localization
-    localizer = Localizer(loc_cfg, rng_loc, robot.pose, odom.pose)
-
-    mcfg = marker_config(scenario)
-    layout = cube_face_markers(mcfg)
-    cube = cube_model_from_layout(layout)
-    cam = scenario.camera
-    focus = np.vstack([scenario.border, scenario.start_pose.xy.reshape(1, 2)])
-    floor = build_floor_texture(prior, world.carpet, focus, cam, rng_tex)
-    renderer = CameraRenderer(cam, floor, cube, rng_cam)
-    interface = MarkerInterface(cam.intrinsics, cam.mount, mcfg)
-    session = TeachingSession(interface, cam.mount, scenario.teaching, prior=prior)
-    ids = {Colour.GREEN: mcfg.green_id, Colour.BLUE: mcfg.blue_id, Colour.RED: mcfg.red_id}
-    view = ViewCone.from_camera(cam, cube.size_m, scenario.teacher.view_margin_deg, scenario.teacher.max_range_m)
-
-    def free_at(p: FloatArray) -> bool:
-        return bool(prior.values_at(p.reshape(1, 2), outside=100)[0] == 0)
-
-    teacher = Teacher(
-        scenario.teacher,
-        scenario.border,
-        scenario.keep_off,
-        cube,
-        ids,
-        view,
-        rng_teacher,
-        robot_stop_m=scenario.teaching.controller.stop_distance_m,
-        cancel_at_s=scenario.cancel_at_s,
-        free_at=free_at,
-    )
+    interface = MarkerInterface(sim.intrinsics, sim.mount, sim.marker_config)
+    session = TeachingSession(interface, sim.mount, scenario.teaching, prior=prior)
+    teacher = sim.teacher
 
     events: list[TimedEvent] = []
     true_rows: list[tuple[float, ...]] = []
     est_rows: list[tuple[float, ...]] = []
     frames: list[AnimationFrame] = []
-    cam_period = 1.0 / cam.rate_hz
-    loc_period = 1.0 / loc_cfg.rate_hz
-    next_cam = 0.0
-    next_loc = loc_period
     next_anim = 0.0
     next_progress = 0.0
     v_cmd = w_cmd = 0.0
@@ -279,26 +239,22 @@ def run_scenario(
     n_frames = 0
     failure: str | None = None
     teacher_logged = 0
-    k = 0
-    t = 0.0
     eps = 1e-9
     while True:
-        t = k * dt
-        if t >= next_cam - eps:
-            next_cam += cam_period
-            shown = teacher.update(t, robot.pose)
+        t = sim.t
+        if sim.camera_due():
             w0 = time.perf_counter()
-            image = renderer.render(t, robot.pose, shown.cube)
+            frame = sim.frame()
             w1 = time.perf_counter()
-            estimate = localizer.estimate(odom.pose)
-            step = session.step(t, estimate, image)
+            step = session.step(t, frame.estimate, frame.image)
             w2 = time.perf_counter()
             render_s += w1 - w0
             session_s += w2 - w1
             n_frames += 1
             v_cmd, w_cmd, cmd_t = step.command.v, step.command.omega, t
-            true_rows.append((t, robot.pose.x, robot.pose.y, robot.pose.theta, robot.v, robot.omega))
-            est_rows.append((t, estimate.x, estimate.y, estimate.theta))
+            true_rows.append((t, frame.true_pose.x, frame.true_pose.y, frame.true_pose.theta, frame.v, frame.omega))
+            est = frame.estimate
+            est_rows.append((t, est.x, est.y, est.theta))
             for ev in step.events:
                 events.append(TimedEvent(ev.t, "session", ev.kind.value, ev.detail))
             for tt, what in teacher.log[teacher_logged:]:
@@ -306,9 +262,7 @@ def run_scenario(
             teacher_logged = len(teacher.log)
             if animation_every_s is not None and t >= next_anim - eps:
                 next_anim += animation_every_s
-                frames.append(
-                    _snapshot(t, image, interface, robot.pose, estimate, shown.cube, shown.colour, step.state)
-                )
+                frames.append(_snapshot(frame, interface, step.state))
             if progress is not None and t >= next_progress - eps:
                 next_progress += 1.0
                 progress(Progress(t, step.state, teacher.phase, teacher.progress_fraction()))
@@ -318,27 +272,17 @@ def run_scenario(
             failure = f"time limit of {scenario.time_limit_s:g} s reached in state {session.state.name}"
             events.append(TimedEvent(t, "sim", "time_limit", failure))
             break
-        if t >= next_loc - eps:
-            next_loc += loc_period
-            localizer.update(robot.pose, odom.pose)
-        fresh = t - cmd_t <= rc.command_timeout_s
-        before = robot.pose
-        robot.step(v_cmd if fresh else 0.0, w_cmd if fresh else 0.0, dt)
-        odom.update(before, robot.pose)
-        k += 1
-        if checker.collides(robot.pose.x, robot.pose.y):
-            p = robot.pose
-            failure = f"collision at ({p.x:.2f}, {p.y:.2f}) m, t = {k * dt:.2f} s"
-            events.append(TimedEvent(k * dt, "sim", "collision", failure))
-            t = k * dt
+        collision = sim.tick(v_cmd, w_cmd, sim.fresh(cmd_t))
+        if collision is not None:
+            failure = collision.message
+            events.append(TimedEvent(collision.t, "sim", "collision", failure))
             break
-    sim_time = t
+    sim_time = sim.t
 
     outcome = session.outcome
     border = session.border if outcome is not None and outcome.kind is OutcomeKind.DONE else None
     posterior = session.posterior if (border is not None and session.posterior is not None) else prior
-    true_border = Border.with_side(scenario.border, scenario.keep_off, source="ground truth")
-    ground_truth = apply_border(prior, true_border)
+    ground_truth = sim.ground_truth
     dev = None
     if border is not None:
         d = border_deviation(border.polygon, scenario.border)
@@ -372,7 +316,7 @@ def run_scenario(
         wall_time_s=wall,
         events=tuple(events),
         border=border,
-        true_border=true_border,
+        true_border=sim.true_border,
         prior=prior,
         posterior=posterior,
         ground_truth=ground_truth,
@@ -383,37 +327,15 @@ def run_scenario(
         keep_off_point=teacher.keep_off_point,
         variants=session.border_variants(),
         timing=Timing(n_frames, render_s, session_s, wall),
-        world=world,
+        world=sim.world,
         frames=tuple(frames),
     )
 
 
-def _check_fits(scenario: Scenario, world: World) -> None:
-    """The border and the start must lie on the map."""
-    grid = world.prior
-    pts = np.vstack([scenario.border, scenario.start_pose.xy.reshape(1, 2)])
-    ok = grid.in_bounds(grid.cell_from_world(pts))
-    if not ok[:-1].all():
-        bad = scenario.border[~ok[:-1]][0]
-        raise ConfigError(
-            f"{scenario.where('border')}: expected points on the map, got ({bad[0]}, {bad[1]}) outside it"
-        )
-    if not ok[-1]:
-        raise ConfigError(f"{scenario.where('start_pose')}: expected a pose on the map, got one outside it")
-
-
-def _snapshot(
-    t: float,
-    image: NDArray[np.uint8],
-    interface: Any,
-    true_pose: Pose2D,
-    estimate: Pose2D,
-    cube: CubePose | None,
-    colour: Colour,
-    state: TeachingState,
-) -> AnimationFrame:
+def _snapshot(frame: CameraFrame, interface: Any, state: TeachingState) -> AnimationFrame:
     import cv2
 
+    image = frame.image
     small = cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
     dets = tuple(
         (int(d.marker_id), np.asarray(d.corners, dtype=np.float64) * 0.5)
@@ -421,13 +343,13 @@ def _snapshot(
     )
     chosen = getattr(interface, "last_chosen", None)
     return AnimationFrame(
-        t=t,
+        t=frame.t,
         image=np.asarray(small, dtype=np.uint8),
         detections=dets,
         chosen=None if chosen is None else int(chosen.marker_id),
-        true_pose=true_pose,
-        estimated_pose=estimate,
-        cube_xy=None if cube is None else cube.xy,
-        colour=colour,
+        true_pose=frame.true_pose,
+        estimated_pose=frame.estimate,
+        cube_xy=None if frame.cube is None else frame.cube.xy,
+        colour=frame.colour,
         state=state,
     )
