@@ -392,3 +392,15 @@ def test_small_polygon_on_a_large_grid_uses_a_small_window() -> None:
     assert sub.size <= 5 * 5
     mask = rasterize(poly, grid)
     assert int(mask.sum()) == int(sub.sum()) > 0
+
+
+def test_repeated_vertex_of_a_degenerate_polygon_matches_reference() -> None:
+    # Found by hypothesis: a "polygon" whose two opposite edges cross column 5.5 at heights that
+    # float rounding puts on either side of the centre row; removing the repeated vertex first
+    # made rasterize disagree with the per-point test in that one cell.
+    grid = OccupancyGrid.filled(6, 1, 0.1, origin=Pose2D(1.0, 0.0, 0.0))
+    uv = [(2.0, -3.0), (2.0, -3.0), (8.0, 3.0)]
+    polygon = to_world(grid, uv)
+    want = reference_mask(polygon, grid)
+    assert want.any()  # the case is only meaningful while the reference finds that cell
+    check_against_reference(polygon, grid)

@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .geometry import distinct_vertices
 from .grid import OccupancyGrid
 
 BoolArray = NDArray[np.bool_]
@@ -71,9 +70,13 @@ def cell_centre_bounds(lo: float, hi: float, n: int) -> tuple[int, int]:
 def crossing_toggles(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, NDArray[np.int64]]:
     """The polygon's bounding window on the grid and the flat indices (row * window width + col,
     window-relative) of the cells where the inside state flips when walking up each column."""
-    uv = distinct_vertices(grid.grid_from_world(polygon))
+    # Vertices are used as given: a repeated vertex makes a zero-length edge, which crosses no
+    # column, so it changes nothing here nor in the per-point test; removing it first would make
+    # a degenerate (two-point) polygon differ from that test where float rounding lets its two
+    # opposite edges cross a column at slightly different heights.
+    uv = grid.grid_from_world(polygon)
     nothing = np.zeros(0, dtype=np.int64)
-    if len(uv) < 3:
+    if len(uv) < 2:
         return Window(0, 0, 0, 0), nothing
     u, v = uv[:, 0], uv[:, 1]
     # A centre on the top or right boundary is outside under the half-open rule, so the bounding
