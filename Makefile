@@ -27,7 +27,7 @@ bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(VPY) $$b || exit 1; done
 
 evaluate: $(STAMP)
-	$(VENV)/bin/vborders evaluate --out docs/evaluation
+	$(VENV)/bin/vborders evaluate --full --out docs/evaluation
 
 clean:
 	rm -rf $(VENV) out

@@ -1,0 +1,146 @@
+"""Evaluation subcommands: ``evaluate`` (the paper's protocol in simulation, with the report) and
+``dataset`` (regenerate or check the 10 evaluation scenario files)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+DEFAULT_OUT = Path("out/evaluation")
+
+
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "evaluate",
+        help="reproduce the paper's evaluation (10 borders x 5 trials) in simulation and write a report",
+        description=(
+            "Run the paper's evaluation protocol in the simulator: 10 borders of 4..13 m in the built-in "
+            "lab, TRIALS teachings each from different start poses and seeds, in parallel worker processes, "
+            "with rendered camera frames and the real marker interface. Every border source x keep-off "
+            "method is scored on the same trials. Writes results.csv, summary.json, report.md and PNG plots "
+            "into DIR; --ablation and --sweep add the noise-source and sensitivity studies."
+        ),
+    )
+    p.add_argument("--trials", type=int, default=5, help="trials per border (default 5, the paper's)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per CPU)")
+    p.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                   help=f"output folder (default {DEFAULT_OUT})")
+    p.add_argument("--maps", nargs="+", default=[], metavar="MAP",
+                   help="only these borders, by name (border_04m) or length (4)")
+    p.add_argument("--sweep", action="store_true",
+                   help="also sweep the localization error and the teacher's lead distance")
+    p.add_argument("--ablation", action="store_true", help="also rerun with each noise source switched off")
+    p.add_argument("--full", action="store_true", help="--sweep and --ablation (what docs/evaluation shows)")
+    p.add_argument("--sweep-trials", type=int, default=1, help="trials per border and sweep level (default 1)")
+    p.add_argument("--ablation-trials", type=int, default=1,
+                   help="trials per border and noise configuration (default 1)")
+    p.add_argument("--quick", action="store_true", help="a smoke run: 1 trial on the 4 m and 5 m borders only")
+    p.add_argument("--dataset", type=Path, default=None, metavar="DIR",
+                   help="dataset folder (default: the committed files in virtual_borders/data/evaluation)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--make-dataset", type=Path, default=None, metavar="DIR",
+                   help="only write the dataset files into DIR (same as `vborders dataset DIR`)")
+    p.set_defaults(func=cmd_evaluate)
+
+    d = sub.add_parser(
+        "dataset",
+        help="regenerate the evaluation's scenario files",
+        description=(
+            "Make the 10 evaluation borders (perimeters 4..13 m, drivable, 5 start poses each) and write one "
+            "scenario file per border into DIR. With --check, compare them with the files already in DIR "
+            "(default: the committed dataset) instead of writing."
+        ),
+    )
+    d.add_argument("dir", type=Path, nargs="?", default=None, metavar="DIR", help="folder to write (or check)")
+    d.add_argument("--check", action="store_true", help="compare instead of writing; exit 1 on a difference")
+    d.set_defaults(func=cmd_dataset)
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    from ..errors import ConfigError
+    from ..evaluation.dataset import dataset_files, make_dataset, packaged_dataset_dir, write_dataset
+
+    if args.check:
+        folder = args.dir or packaged_dataset_dir()
+        expected = dataset_files(make_dataset())
+        bad = []
+        for name, text in expected.items():
+            f = folder / name
+            if not f.is_file() or f.read_text(encoding="utf-8") != text:
+                bad.append(name)
+        extra = sorted(p.name for p in folder.glob("*.yaml") if p.name not in expected)
+        for name in bad:
+            print(f"{folder / name}: differs from the generator's output", file=sys.stderr)
+        for name in extra:
+            print(f"{folder / name}: not made by the generator", file=sys.stderr)
+        if bad or extra:
+            return 1
+        print(f"{folder}: the {len(expected)} dataset files match the generator")
+        return 0
+    if args.dir is None:
+        raise ConfigError("argument DIR: expected the folder to write the dataset into (or --check)")
+    for path in write_dataset(args.dir):
+        print(path)
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from ..errors import ConfigError
+    from ..evaluation.pipeline import EvaluationOptions, command_line, evaluate
+
+    if args.make_dataset is not None:
+        return cmd_dataset(argparse.Namespace(dir=args.make_dataset, check=False))
+    for name in ("trials", "sweep_trials", "ablation_trials"):
+        if getattr(args, name) < 1:
+            flag = "--" + name.replace("_", "-")
+            raise ConfigError(f"argument {flag}: expected an integer >= 1, got {getattr(args, name)}")
+    trials, maps = args.trials, tuple(args.maps)
+    if args.quick:
+        trials, maps = 1, maps or ("4", "5")
+    options = EvaluationOptions(
+        out=args.out,
+        trials=trials,
+        workers=args.workers,
+        maps=maps,
+        sweep=args.sweep or args.full,
+        ablation=args.ablation or args.full,
+        sweep_trials=args.sweep_trials,
+        ablation_trials=args.ablation_trials,
+        dataset_dir=args.dataset,
+        progress=not args.no_progress,
+        plots=not args.no_plots,
+        command=command_line(),
+    )
+    result = evaluate(options)
+    _print_headline(result.summary, result.main_wall_time_s, len(result.main))
+    width = max(len(k) for k in result.files)
+    for role, path in result.files.items():
+        print(f"  {role:<{width}}  {path}")
+    return 0
+
+
+def _print_headline(summary: dict[str, Any], wall: float, n: int) -> None:
+    def pct(x: float | None) -> str:
+        return "  —  " if x is None else f"{100 * x:6.2f}"
+
+    paper = summary["methods"]["paper"]
+    ours = summary["methods"]["ours"]
+    overall = summary["overall"]
+    print(f"{n} trials in {wall:.0f} s wall ({summary['failed_trials']} failed)")
+    print("                         Jaccard %   IoU    deviation cm  failed")
+    print(f"  the paper (real robot)  {100 * summary['paper']['jaccard']['avg']:6.2f}     —         —          —")
+    for label, key in (("paper's method (sim)", paper), ("ours (sim)", ours)):
+        b = overall[key]
+        iou = b["iou"]["mean"]
+        dev = b["deviation_mean_cm"]["mean"]
+        print(
+            f"  {label:<22}  {pct(b['jaccard']['mean'])}   {'  —  ' if iou is None else f'{iou:5.3f}'}"
+            f"    {'  —  ' if dev is None else f'{dev:6.2f}'}        {b['failed']}"
+        )
+    fit = summary["teaching_time_fit"]
+    if fit["slope_s_per_m"] is not None:
+        print(f"  teaching time: {fit['slope_s_per_m']:.1f} s/m x L + {fit['intercept_s']:.1f} s (R² {fit['r2']:.3f});"
+              " paper 59 s at 4 m, 176 s at 13 m")
