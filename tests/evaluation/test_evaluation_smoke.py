@@ -11,10 +11,10 @@ import pytest
 from virtual_borders.cli import main
 from virtual_borders.evaluation.dataset import load_dataset
 from virtual_borders.evaluation.pipeline import EvaluationOptions, evaluate, select_maps
-from virtual_borders.evaluation.trials import Method, TrialTask, run_tasks
+from virtual_borders.evaluation.trials import Method, TrialRecord, TrialTask, run_tasks
 
 
-def _comparable(rec):
+def _comparable(rec: TrialRecord) -> tuple[object, ...]:
     """Everything of a record except the wall-clock time."""
     return (
         rec.map_name, rec.trial, rec.seed, rec.success, rec.reason, rec.teaching_time_s, rec.sim_time_s, rec.frames,
@@ -23,16 +23,19 @@ def _comparable(rec):
 
 
 @pytest.mark.slow
-def test_evaluate_two_trials_end_to_end(tmp_path: Path):
+def test_evaluate_two_trials_end_to_end(tmp_path: Path) -> None:
     out = tmp_path / "eval"
     result = evaluate(EvaluationOptions(out=out, trials=2, workers=1, maps=("4",), progress=False))
     assert len(result.main) == 2
     for rec in result.main:
         assert not rec.reason.startswith("error:"), rec.reason
         assert rec.success, rec.reason
-        paper = rec.score(Method.PAPER)
-        assert paper.ok and paper.side_correct
-        assert 0.9 < paper.jaccard <= 1.0
+        # The protocol's teacher walks the border: the marker trail follows it closely, the robot,
+        # cutting corners, gives a border too (how good is what the report measures).
+        ours = rec.score(Method.TRAIL_EXACT)
+        assert ours.ok and ours.side_correct
+        assert 0.98 < ours.jaccard <= 1.0
+        assert rec.score(Method.PAPER).ok
     for name in ("results.csv", "summary.json", "report.md", "teaching_time.png", "accuracy.png", "borders.png",
                  "dataset.png"):
         assert (out / name).is_file(), name
@@ -48,11 +51,12 @@ def test_evaluate_two_trials_end_to_end(tmp_path: Path):
 
     # Same seeds, two worker processes: the same records (wall time apart).
     m = select_maps(load_dataset(), ["4"])[0]
-    again = run_tasks([TrialTask("main", "default", m, k) for k in (1, 2)], workers=2)
+    walk = {"teacher": {"style": "walk"}}
+    again = run_tasks([TrialTask("main", "default", m, k, walk) for k in (1, 2)], workers=2)
     assert [_comparable(r) for r in again] == [_comparable(r) for r in result.main]
 
 
-def test_evaluate_rejects_bad_arguments(capsys):
+def test_evaluate_rejects_bad_arguments(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["evaluate", "--trials", "0", "--no-progress"]) == 2
     assert "--trials: expected an integer >= 1, got 0" in capsys.readouterr().err
     assert main(["evaluate", "--maps", "42", "--no-progress", "--out", "/nonexistent/never"]) == 2

@@ -100,3 +100,31 @@ def test_demo_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[st
     ):
         assert (out / name).stat().st_size > 0
     assert (out / "teaching.gif").read_bytes()[:6] == b"GIF89a"
+
+
+def test_simulate_runs_a_trial_of_a_dataset_file(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from virtual_borders.evaluation.dataset import packaged_dataset_dir
+    from virtual_borders.sim.scenario import load_scenario
+
+    path = packaged_dataset_dir() / "border_04m.yaml"
+    trial = load_scenario(path).trials[1]
+    out = tmp_path / "out"
+    assert main(["simulate", str(path), "--trial", "2", "--out", str(out)]) == 0
+    assert "border_04m_t2: success" in capsys.readouterr().out
+    config = json.loads((out / "result.json").read_text())["config"]
+    assert config["seed"] == trial.seed
+    assert config["start_pose"] == pytest.approx(list(trial.start_pose.as_tuple()))
+
+
+def test_simulate_rejects_a_trial_out_of_range(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from virtual_borders.evaluation.dataset import packaged_dataset_dir
+
+    path = packaged_dataset_dir() / "border_04m.yaml"
+    assert main(["simulate", str(path), "--trial", "6", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: argument --trial: expected 1..5") and err.endswith("got 6")
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(SCENARIO, encoding="utf-8")
+    assert main(["simulate", str(scenario), "--trial", "1", "--out", str(tmp_path / "out")]) == 2
+    assert "expected a list of trials for --trial 1, got none" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -9,6 +9,7 @@ import pytest
 from virtual_borders.core.border import KeepOffSide
 from virtual_borders.errors import ConfigError
 from virtual_borders.sim.scenario import demo_scenario, load_scenario
+from virtual_borders.sim.teacher import TeacherStyle
 from virtual_borders.teaching.config import BorderSource, KeepOffMethod
 
 BASE = """\
@@ -107,3 +108,51 @@ def test_bad_scenarios_are_clear_errors(tmp_path: Path, text: str, pattern: str)
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="no such scenario file"):
         load_scenario(tmp_path / "nope.yaml")
+
+
+def test_teacher_style_is_read(tmp_path: Path) -> None:
+    s = load_scenario(_write(tmp_path, BASE + "teacher: {style: walk}\n"))
+    assert s.teacher.style is TeacherStyle.WALK
+    assert load_scenario(_write(tmp_path, BASE)).teacher.style is TeacherStyle.GUIDE
+    with pytest.raises(ConfigError, match=r"teacher\.style': expected one of walk, guide, got 'run'"):
+        load_scenario(_write(tmp_path, BASE + "teacher: {style: run}\n"))
+
+
+def test_trials_key_is_accepted_and_selects_start_and_seed(tmp_path: Path) -> None:
+    text = BASE + "trials:\n  - {start_pose: [1.0, 1.0, 0.0], seed: 4}\n  - {start_pose: [1.5, 2.5, -0.5], seed: 9}\n"
+    s = load_scenario(_write(tmp_path, text))
+    assert (s.start_pose.as_tuple(), s.seed) == ((1.0, 1.0, 0.0), 4)  # the top-level ones
+    assert len(s.trials) == 2
+    t2 = s.with_trial(2)
+    assert (t2.start_pose.as_tuple(), t2.seed) == ((1.5, 2.5, -0.5), 9)
+    assert t2.border.tolist() == s.border.tolist()
+    with pytest.raises(ConfigError, match=r"argument --trial: expected 1\.\.2 .*got 3"):
+        s.with_trial(3)
+    with pytest.raises(ConfigError, match=r"key 'trials': expected a list of trials for --trial 1, got none"):
+        load_scenario(_write(tmp_path, BASE)).with_trial(1)
+
+
+def test_every_dataset_file_loads_as_a_scenario() -> None:
+    from virtual_borders.evaluation.dataset import packaged_dataset_dir
+
+    files = sorted(packaged_dataset_dir().glob("*.yaml"))
+    assert len(files) == 10
+    for f in files:
+        s = load_scenario(f)
+        assert len(s.trials) == 5 and s.with_trial(1).seed == s.seed
+
+
+@pytest.mark.parametrize(
+    ("trials", "pattern"),
+    [
+        ("trials: 3\n", r"key 'trials': expected a list of \{start_pose, seed\}, got 3"),
+        ("trials: [[1, 2, 3]]\n", r"key 'trials\[0\]': expected a mapping"),
+        ("trials:\n  - {start_pose: [1, 1, 0], sed: 2}\n", r"unknown key 'trials\[0\]\.sed' \(did you mean"),
+        ("trials:\n  - {seed: 2}\n", r"key 'trials\[0\]\.start_pose': expected a value"),
+        ("trials:\n  - {start_pose: [1, 1], seed: 2}\n", r"key 'trials\[0\]\.start_pose': expected \[x, y, yaw\]"),
+        ("trials:\n  - {start_pose: [1, 1, 0], seed: -2}\n", r"key 'trials\[0\]\.seed': expected an integer >= 0"),
+    ],
+)
+def test_bad_trials_are_clear_errors(tmp_path: Path, trials: str, pattern: str) -> None:
+    with pytest.raises(ConfigError, match=pattern):
+        load_scenario(_write(tmp_path, BASE + trials))

@@ -8,11 +8,20 @@ import numpy as np
 import pytest
 
 from virtual_borders.core.border import KeepOffSide
-from virtual_borders.core.geometry import Pose2D, point_in_polygon, wrap_angle
+from virtual_borders.core.geometry import Pose2D, point_in_polygon, point_segment_distances, wrap_angle
+from virtual_borders.errors import ConfigError
 from virtual_borders.interfaces.cube import cube_face_markers
 from virtual_borders.interfaces.markers import MarkerConfig
 from virtual_borders.sim.camera import SimCameraConfig, cube_model_from_layout
-from virtual_borders.sim.teacher import Colour, Teacher, TeacherConfig, TeacherOutput, TeacherPhase, ViewCone
+from virtual_borders.sim.teacher import (
+    Colour,
+    Teacher,
+    TeacherConfig,
+    TeacherOutput,
+    TeacherPhase,
+    TeacherStyle,
+    ViewCone,
+)
 
 CUBE = cube_model_from_layout(cube_face_markers())
 MC = MarkerConfig()
@@ -110,3 +119,88 @@ def test_view_cone_clamp() -> None:
     assert abs(math.atan2(rel[1], rel[0])) == pytest.approx(VIEW.half_angle_rad)
     near = VIEW.clamp(robot, np.array([1.0, 1.1]))
     assert np.hypot(*(near - robot.xy)) == pytest.approx(VIEW.min_range_m)
+
+
+# ----------------------------------------------------------------------------- WALK style
+
+L_SHAPE = np.array([[1.5, 0.8], [3.5, 0.8], [3.5, 1.6], [2.5, 1.6], [2.5, 2.6], [1.5, 2.6]])
+
+
+def _walk(border: np.ndarray, seed: int, side: KeepOffSide = KeepOffSide.INSIDE, **kw: object) -> Teacher:
+    cfg = TeacherConfig(style=TeacherStyle.WALK, **kw)  # type: ignore[arg-type]
+    return Teacher(cfg, border, side, CUBE, IDS, VIEW, np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("border", [SQUARE, L_SHAPE], ids=["square", "L"])
+def test_walk_teacher_walks_the_line_and_finishes(border: np.ndarray) -> None:
+    teacher = _walk(border, 4)
+    log = _follow(teacher, Pose2D(border[0, 0] - 1.0, border[0, 1], 0.0), 150.0)
+    # It does not get stuck waiting for a robot that cuts the corners: red, then the side shown.
+    assert [what.split(":")[0] for _, what in teacher.log] == ["record", "finish", "hold"]
+    record = [(pose, s.cube) for _, pose, s in log if s.phase is TeacherPhase.RECORD and s.cube is not None]
+    cubes = np.array([[c.x, c.y] for _, c in record])
+    # The cube is carried on the border line (up to the placement noise, 1.5 cm sigma)...
+    assert point_segment_distances(cubes, border).max() < 0.08
+    # ... all the way round: near every corner.
+    for corner in border:
+        assert np.hypot(*(cubes - corner).T).min() < 0.05
+    # ... and never far ahead of the robot: the person waits while it lags.
+    gaps = np.array([math.hypot(c.x - pose.x, c.y - pose.y) for pose, c in record])
+    assert gaps.max() < teacher.config.lead_m + 0.1
+    # The follower cuts the corners: the walker's robot passes inside them, unlike the guide's.
+    path = np.array([[pose.x, pose.y] for _, pose, _ in log])
+    assert float(np.hypot(*(path - border[1]).T).min()) > 0.1
+    guide = Teacher(TeacherConfig(), border, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(4))
+    glog = _follow(guide, Pose2D(border[0, 0] - 1.0, border[0, 1], 0.0), 150.0)
+    gpath = np.array([[pose.x, pose.y] for _, pose, _ in glog])
+    assert float(np.hypot(*(gpath - border[1]).T).min()) < 0.1
+
+
+def test_walk_teacher_waits_for_a_robot_that_stands_still() -> None:
+    teacher = _walk(SQUARE, 5)
+    # Let the follower be led to the start and begin recording, then freeze it.
+    log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 20.0)
+    assert log[-1][2].phase is TeacherPhase.RECORD
+    pose = log[-1][1]
+    cubes = []
+    for k in range(300):
+        shown = teacher.update(20.0 + k / 15, pose)
+        assert shown.cube is not None
+        cubes.append(math.hypot(shown.cube.x - pose.x, shown.cube.y - pose.y))
+    assert teacher.phase is TeacherPhase.RECORD
+    assert max(cubes) < teacher.config.lead_m + 0.06
+
+
+def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:
+    # A "cupboard" across the border's first corner: the person cannot put the cube in it.
+    def free_at(p: np.ndarray) -> bool:
+        return not (3.0 <= p[0] <= 3.5 and 0.8 <= p[1] <= 1.3)
+
+    def deep_inside(x: float, y: float) -> bool:
+        # Deeper than the placement noise (1.5 cm sigma) can carry a cube held outside.
+        return 3.03 <= x <= 3.47 and 0.83 <= y <= 1.27
+
+    cfg = TeacherConfig(style=TeacherStyle.WALK)
+    for blocked, expect_inside in ((None, True), (free_at, False)):
+        teacher = Teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(6), free_at=blocked)
+        log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 60.0)
+        cubes = [s.cube for _, _, s in log if s.cube is not None]
+        assert any(deep_inside(c.x, c.y) for c in cubes) is expect_inside
+
+
+def test_first_placement_is_on_free_floor() -> None:
+    # The robot faces a wall 0.5 m ahead: the cube is not put inside it.
+    def free_at(p: np.ndarray) -> bool:
+        return bool(p[0] < 1.5)
+
+    for style in TeacherStyle:
+        teacher = Teacher(TeacherConfig(style=style), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                          np.random.default_rng(7), free_at=free_at)
+        shown = teacher.update(0.0, Pose2D(1.0, 1.5, 0.0))
+        assert shown.cube is not None and shown.cube.x < 1.5 - 0.04
+
+
+def test_style_is_validated_and_guide_is_the_default() -> None:
+    assert TeacherConfig().style is TeacherStyle.GUIDE
+    with pytest.raises(ConfigError, match=r"teacher\.style"):
+        TeacherConfig(style="walk")  # type: ignore[arg-type]

@@ -25,6 +25,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("scenario", type=Path, metavar="SCENARIO.yaml", help="the scenario file")
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument("--trial", type=int, metavar="K",
+                   help="run trial K (1-based) of the scenario's `trials` list: its start pose and seed")
     p.add_argument("--animation", action="store_true", help="also write teaching.gif")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.set_defaults(func=cmd_simulate)
@@ -49,6 +51,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from ..sim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.trial is not None:
+        scenario = scenario.with_trial(args.trial)
+        scenario = dataclasses.replace(scenario, name=f"{scenario.name}_t{args.trial}")
     if args.seed is not None:
         if args.seed < 0:
             raise ConfigError(f"argument --seed: expected an integer >= 0, got {args.seed}")

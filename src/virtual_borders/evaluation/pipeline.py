@@ -1,8 +1,14 @@
-"""The whole evaluation: run the main protocol (and optionally the ablation and the sweep), then
-write results.csv, sweep.csv, ablation.csv, summary.json, report.md and the PNG plots."""
+"""The whole evaluation: run the main protocol (and optionally the ablation, the sweep and the
+same trials with the other teacher style), then write results.csv, sweep.csv, ablation.csv,
+guide.csv, summary.json, report.md and the PNG plots.
+
+The protocol's teacher walks along the border (``TeacherStyle.WALK``, as a person teaching with
+the cube does); ``--guide`` reruns the main trials with the GUIDE teacher (a person who leads the
+robot round every corner), paired with the main run by start pose and seed."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import platform
@@ -15,7 +21,8 @@ from typing import Any
 
 from ..errors import ConfigError
 from ..io.atomic import atomic_write_text
-from .dataset import DatasetMap, load_dataset
+from ..sim.teacher import TeacherStyle
+from .dataset import DatasetMap, deep_merge, load_dataset
 from .report import corner_deviation, render_report, summarize, write_csv, write_summary
 from .sweep import ablation_tasks, sweep_tasks
 from .trials import Method, TrialRecord, TrialTask, default_workers, main_tasks, records_by_key, run_tasks
@@ -40,6 +47,9 @@ class EvaluationOptions:
     plots: bool = True
     overrides: Mapping[str, Any] = field(default_factory=dict)
     command: str = "vborders evaluate"
+    teacher: TeacherStyle = TeacherStyle.WALK
+    # Also run the main trials with the other teacher style; None: with --full (sweep and ablation).
+    compare_styles: bool | None = None
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -55,6 +65,7 @@ class EvaluationOutput:
     main: tuple[TrialRecord, ...]
     sweep: tuple[TrialRecord, ...]
     ablation: tuple[TrialRecord, ...]
+    other_style: tuple[TrialRecord, ...]
     summary: dict[str, Any]
     files: dict[str, Path]
     main_wall_time_s: float
@@ -84,10 +95,6 @@ def _is_length(w: str, m: DatasetMap) -> bool:
 def _with_overrides(tasks: list[TrialTask], overrides: Mapping[str, Any]) -> list[TrialTask]:
     if not overrides:
         return tasks
-    import dataclasses
-
-    from .dataset import deep_merge
-
     return [dataclasses.replace(t, overrides=deep_merge(overrides, t.overrides)) for t in tasks]
 
 
@@ -120,7 +127,9 @@ def evaluate(
     out = options.out
     out.mkdir(parents=True, exist_ok=True)
 
-    tasks = _with_overrides(main_tasks(chosen, options.trials), options.overrides)
+    # The teacher's style is part of the protocol: every run (main, ablation, sweep) uses it.
+    base = deep_merge({"teacher": {"style": options.teacher.value}}, options.overrides)
+    tasks = _with_overrides(main_tasks(chosen, options.trials), base)
     t0 = clock()
     main = run_tasks(tasks, workers=workers, progress=options.progress, description="evaluation")
     main_wall = clock() - t0
@@ -129,7 +138,7 @@ def evaluate(
     ablation: list[TrialRecord] = []
     extra_wall = 0.0
     if options.ablation:
-        at = _with_overrides(ablation_tasks(chosen, options.ablation_trials), options.overrides)
+        at = _with_overrides(ablation_tasks(chosen, options.ablation_trials), base)
         t1 = clock()
         ablation = run_tasks(at, workers=workers, progress=options.progress, description="noise sources",
                              known=known)
@@ -137,10 +146,23 @@ def evaluate(
         known.update(records_by_key(at, ablation))
     sweep: list[TrialRecord] = []
     if options.sweep:
-        st = _with_overrides(sweep_tasks(chosen, options.sweep_trials), options.overrides)
+        st = _with_overrides(sweep_tasks(chosen, options.sweep_trials), base)
         t2 = clock()
         sweep = run_tasks(st, workers=workers, progress=options.progress, description="sweep", known=known)
         extra_wall += clock() - t2
+    other: list[TrialRecord] = []
+    other_style = TeacherStyle.GUIDE if options.teacher is TeacherStyle.WALK else TeacherStyle.WALK
+    compare = options.compare_styles if options.compare_styles is not None else options.sweep and options.ablation
+    if compare:
+        ot = [
+            dataclasses.replace(t, experiment=other_style.value, config=f"teacher {other_style.value}")
+            for t in _with_overrides(main_tasks(chosen, options.trials),
+                                     deep_merge(base, {"teacher": {"style": other_style.value}}))
+        ]
+        t3 = clock()
+        other = run_tasks(ot, workers=workers, progress=options.progress,
+                          description=f"{other_style.value} teacher")
+        extra_wall += clock() - t3
 
     simulated = sum(r.sim_time_s for r in main if math.isfinite(r.sim_time_s))
     trial_wall = sum(r.wall_time_s for r in main if math.isfinite(r.wall_time_s))
@@ -152,6 +174,8 @@ def evaluate(
         "workers": workers,
         "cpu_count": os.cpu_count(),
         "perception": perception,
+        "teacher_style": options.teacher.value,
+        "other_style": other_style.value if other else None,
         "simulated_s": round(simulated, 1),
         "real_time_factor": round(simulated / trial_wall, 2) if trial_wall > 0 else None,
         "environment": _environment(),
@@ -177,20 +201,26 @@ def evaluate(
             pictures[role] = name
     write_csv(out / "results.csv", main)
     files["results"] = out / "results.csv"
+    if other:
+        write_csv(out / f"{other_style.value}.csv", other)
+        files["other_style_csv"] = out / f"{other_style.value}.csv"
     if ablation:
         write_csv(out / "ablation.csv", ablation)
         files["ablation_csv"] = out / "ablation.csv"
     if sweep:
         write_csv(out / "sweep.csv", sweep)
         files["sweep_csv"] = out / "sweep.csv"
-    summary = summarize(main, sweep, ablation, run)
+    summary = summarize(main, sweep, ablation, run, other)
     write_summary(out / "summary.json", summary)
     files["summary"] = out / "summary.json"
     borders = {m.name: m.border for m in chosen}
     corners = {m: corner_deviation(main, borders, m) for m in Method}
-    atomic_write_text(out / "report.md", render_report(main, sweep, ablation, run, pictures, corners=corners))
+    other_corners = {m: corner_deviation(other, borders, m) for m in Method} if other else None
+    report = render_report(main, sweep, ablation, run, pictures, corners=corners, other=other,
+                           other_corners=other_corners)
+    atomic_write_text(out / "report.md", report)
     files["report"] = out / "report.md"
-    return EvaluationOutput(tuple(main), tuple(sweep), tuple(ablation), summary, files, main_wall)
+    return EvaluationOutput(tuple(main), tuple(sweep), tuple(ablation), tuple(other), summary, files, main_wall)
 
 
 def command_line(argv: Sequence[str] | None = None) -> str:

@@ -234,8 +234,10 @@ def summarize(
     sweep: Sequence[TrialRecord] = (),
     ablation: Sequence[TrialRecord] = (),
     run: Mapping[str, Any] | None = None,
+    other: Sequence[TrialRecord] = (),
 ) -> dict[str, Any]:
-    """The summary.json document (every figure of the report, machine-readable)."""
+    """The summary.json document (every figure of the report, machine-readable). ``other``: the
+    main trials rerun with the other teacher style (``run["other_style"]``), if any."""
     fit = teaching_time_fit(main)
     per_map = {}
     for name, recs in group_by_map(main).items():
@@ -283,6 +285,17 @@ def summarize(
         doc["sweep"] = _config_table(sweep)
     if ablation:
         doc["ablation"] = _config_table(ablation)
+    if other:
+        ofit = teaching_time_fit(other)
+        doc["other_style"] = {
+            "teacher_style": (run or {}).get("other_style"),
+            "trials": len(other),
+            "failed_trials": sum(1 for r in other if not r.success),
+            "overall": {m.value: _method_block(other, m) for m in Method},
+            "teaching_time_fit": {"slope_s_per_m": ofit.slope, "intercept_s": ofit.intercept, "r2": ofit.r2,
+                                  "n": ofit.n},
+            "targets": {k: v for k, v in targets(other, {}).items() if k != "wall_time"},
+        }
     return _clean(doc)
 
 
@@ -540,8 +553,11 @@ def observations(
     sweep: Sequence[TrialRecord],
     ablation: Sequence[TrialRecord],
     corners: Mapping[Method, tuple[float, float]],
+    other: Sequence[TrialRecord] = (),
+    styles: tuple[str, str] = ("walk", "guide"),
 ) -> list[str]:
-    """Findings computed from the data (so the report's text cannot drift from its numbers)."""
+    """Findings computed from the data (so the report's text cannot drift from its numbers).
+    ``other``: the main trials with the other teacher style; ``styles``: (main's, other's)."""
     out: list[str] = []
     pj = method_stats(main, PAPER_METHOD, "jaccard")
     lo, hi = TARGET_PAPER_BAND
@@ -550,10 +566,31 @@ def observations(
         out.append(f"The paper's method averages {_pct(pj.mean, 2)} % in simulation, {where} the paper's range "
                    f"({_pct(lo)}–{_pct(hi)} %) and {100 * (pj.mean - PAPER_JACCARD_AVG):+.2f} points from its "
                    f"real-robot average of {_pct(PAPER_JACCARD_AVG)} %.")
+    wrong = [r for r in main if r.score(PAPER_METHOD).ok and r.score(PAPER_METHOD).side_correct is False]
+    if wrong:
+        inside = sum(1 for r in wrong if r.keep_off == "inside")
+        maps = sorted({r.map_name for r in wrong})
+        out.append(f"The paper's method kept off the wrong side in {len(wrong)} of {len(main)} trials ({inside} of "
+                   f"them keep-off areas; maps {', '.join(maps)}): the robot, cutting the corners, drove a loop "
+                   "smaller than the border, and the point the person showed inside the border lies outside that "
+                   "loop, so everything *but* the area is kept off. Its Jaccard there is that of an inverted map.")
+    differ = [r for r in main if r.score(PAPER_METHOD).ok and r.score(Method.PATH_EXACT).ok
+              and r.score(PAPER_METHOD).side_correct != r.score(Method.PATH_EXACT).side_correct]
+    if differ:
+        exact_right = sum(1 for r in differ if r.score(Method.PATH_EXACT).side_correct)
+        out.append(f"On the robot's path the two keep-off points disagree in {len(differ)} of {len(main)} trials (the "
+                   f"exact one right in {exact_right} of them): where the robot's loop passes close to the point the "
+                   "person showed, the paper's point (along the robot's heading, at the marker's ground distance) "
+                   "and the marker's 3-D position can fall on different sides of it.")
     if identical_to(main, Method.PATH_EXACT, PAPER_METHOD):
         sides = sum(1 for r in main if r.score(PAPER_METHOD).side_correct)
-        out.append(f"The exact keep-off point changes nothing here: the paper's geometry already found the right side "
-                   f"in {sides} of {len(main)} trials, and the side is all the keep-off point decides.")
+        if sides == len(main):
+            out.append(f"The exact keep-off point changes nothing here: the paper's geometry already found the right "
+                       f"side in {sides} of {len(main)} trials, and the side is all the keep-off point decides.")
+        else:
+            out.append(f"The exact keep-off point changes nothing here: on the robot's path both keep-off points "
+                       f"fall on the same side in every trial (the right one in {sides} of {len(main)}); the side "
+                       "is all the keep-off point decides, and where it is wrong, the border is.")
     for m in (OUR_METHOD, Method.TRAIL_PAPER):
         if m in corners and PAPER_METHOD in corners:
             (tn, tf), (pn, pf) = corners[m], corners[PAPER_METHOD]
@@ -561,6 +598,10 @@ def observations(
                 out.append(f"Where the error of `{m.value}` is: {100 * tn:.1f} cm mean distance within 0.5 m of a "
                            f"corner, {100 * tf:.1f} cm elsewhere (the robot path: {100 * pn:.1f} cm and "
                            f"{100 * pf:.1f} cm).")
+                if pn > tn:
+                    out.append("The robot path is worst at the corners, the marker trail is not: the person "
+                               "walks the corner with the cube, and the robot, chasing the cube and stopping "
+                               "short of it, cuts it (the paper's human-robot interaction error).")
             break
     fit = teaching_time_fit(main)
     if math.isfinite(fit.slope):
@@ -574,6 +615,15 @@ def observations(
                    f"to {TeacherConfig().speed_m_s:g} m/s and averages {float(np.mean(speeds)):.3f} m/s of border per "
                    f"second of teaching, the paper's {4 / 59:.3f} m/s (4 m in 59 s) to {13 / 176:.3f} m/s "
                    "(13 m in 176 s).")
+    if other:
+        mine, theirs = styles
+        p0, p1 = method_stats(main, PAPER_METHOD, "jaccard"), method_stats(other, PAPER_METHOD, "jaccard")
+        o0, o1 = method_stats(main, OUR_METHOD, "jaccard"), method_stats(other, OUR_METHOD, "jaccard")
+        d0, d1 = (method_stats(x, PAPER_METHOD, "deviation_mean_m") for x in (main, other))
+        out.append(f"With the `{theirs}` teacher on the same trials the paper's method averages {_pct(p1.mean, 2)} % "
+                   f"({_cm(d1.mean)} cm mean deviation; `{mine}`: {_pct(p0.mean, 2)} %, {_cm(d0.mean)} cm) and ours "
+                   f"{_pct(o1.mean, 2)} % (`{mine}`: {_pct(o0.mean, 2)} %): the robot path is only as good as the "
+                   "person's guiding, the marker trail follows wherever the person puts the cube.")
     groups = group_by_config(ablation)
     default = next((recs for c, recs in groups.items() if "default" in c), None)
     if default is not None:
@@ -588,6 +638,22 @@ def observations(
         out.append(f"Noise sources, paper's method, mean deviation and Jaccard on the same {len(default)} trials: "
                    f"default {_cm(base, 2)} cm, {_pct(method_stats(default, PAPER_METHOD, 'jaccard').mean, 2)} %; "
                    + "; ".join(parts) + ".")
+        quiet = next((recs for c, recs in groups.items() if c == "no noise at all"), None)
+        no_loc = next((recs for c, recs in groups.items() if c == "no localization error"), None)
+        if quiet is not None and no_loc is not None:
+            pq = method_stats(quiet, PAPER_METHOD, "deviation_mean_m").mean
+            ob = method_stats(default, OUR_METHOD, "deviation_mean_m").mean
+            ol = method_stats(no_loc, OUR_METHOD, "deviation_mean_m").mean
+            oq = method_stats(quiet, OUR_METHOD, "deviation_mean_m").mean
+            share = pq / base if base > 0 else math.nan
+            what = ("most of it is the human-robot interaction (how the robot follows the cube), not noise"
+                    if share > 0.5 else "most of it is noise")
+            out.append(f"With every noise source off the paper's method still deviates {_cm(pq, 2)} cm "
+                       f"({100 * share:.0f} % of its default {_cm(base, 2)} cm): {what}. Ours deviates "
+                       f"{_cm(ob, 2)} cm by default, {_cm(ol, 2)} cm without the localization error and "
+                       f"{_cm(oq, 2)} cm without any noise: its error is the localization's (the trail is put "
+                       "into the map through the estimated pose, whose heading error also swings the cube's "
+                       "position at its distance from the robot).")
     sig = sorted(
         ((recs[0].params["sigma_xy_m"], method_stats(recs, PAPER_METHOD, "jaccard").mean)
          for recs in group_by_config(sweep).values() if "sigma_xy_m" in recs[0].params),
@@ -609,6 +675,36 @@ def observations(
     return out
 
 
+_STYLE_TEXT = {
+    "walk": ("walks along the border line at walking pace (up to 0.2 m/s) with the cube on the line, waits while "
+             "the robot lags (more than the lead distance, 0.8 m, away or about to lose the cube from view) and "
+             "walks on past the start until the robot stands on it, as a person teaching with the cube would. The "
+             "robot chases the cube and stops 0.5 m short of it, so it cuts the corners."),
+    "guide": ("leads the robot round every corner: carries the cube past the corner, lets the robot stop on the "
+              "corner and swings the cube round it onto the next edge, so the robot's path is accurate and the "
+              "marker trail bulges at the corners."),
+}
+
+
+def style_table(main: Sequence[TrialRecord], other: Sequence[TrialRecord], styles: tuple[str, str]) -> str:
+    """Paper's method and ours under the two teacher styles (the main run and the other one)."""
+    rows = []
+    for label, recs in zip(styles, (main, other)):
+        fit = teaching_time_fit(recs)
+        for m in (PAPER_METHOD, OUR_METHOD):
+            j = method_stats(recs, m, "jaccard")
+            sides = [r.score(m).side_correct for r in recs if r.score(m).ok]
+            rows.append([
+                f"`{label}`", f"`{m.value}`" + (" (paper)" if m is PAPER_METHOD else " (ours)"),
+                f"{_pct(j.mean, 2)} ({_pct(j.min, 1)}–{_pct(j.max, 1)})",
+                _num(method_stats(recs, m, "iou").mean, 3), _cm(method_stats(recs, m, "deviation_mean_m").mean),
+                f"{sum(1 for s in sides if s)}/{len(recs)}", _failed_cell(j),
+                f"{_num(fit.slope, 1)} s/m · L + {_num(fit.intercept, 1)} s",
+            ])
+    return _table(["teacher", "method", "Jaccard % avg (min–max)", "IoU", "deviation cm", "side right", "failed",
+                   "teaching time"], rows, "llrrrrrl")
+
+
 def _status(met: bool | None) -> str:
     return "n/a" if met is None else ("**met**" if met else "**missed**")
 
@@ -621,9 +717,12 @@ def render_report(
     pictures: Mapping[str, str],
     notes: Sequence[str] = (),
     corners: Mapping[Method, tuple[float, float]] | None = None,
+    other: Sequence[TrialRecord] = (),
+    other_corners: Mapping[Method, tuple[float, float]] | None = None,
 ) -> str:
     """The Markdown report. ``pictures`` maps a role (teaching_time, accuracy, gallery, dataset,
-    sweep, ablation) to a file name beside the report."""
+    sweep, ablation) to a file name beside the report; ``other``: the main trials rerun with the
+    other teacher style (``run["other_style"]``) and ``other_corners`` their corner deviations."""
     fit = teaching_time_fit(main)
     tg = targets(main, run)
     pj = method_stats(main, PAPER_METHOD, "jaccard")
@@ -646,6 +745,9 @@ def render_report(
         "rendered 640 x 480 camera frames, and the session only ever sees the *estimated* pose (odometry drift "
         "plus an amcl-like localization error), never the true one.\n"
     )
+    style = str(run.get("teacher_style", "guide"))
+    other_style = str(run.get("other_style") or ("guide" if style == "walk" else "walk"))
+    add(f"The simulated person (teacher style `{style}`): " + _STYLE_TEXT.get(style, style) + "\n")
     add(f"Command: `{run.get('command', 'vborders evaluate')}`\n")
     if wall is not None:
         add(
@@ -706,7 +808,7 @@ def render_report(
     add("")
     for n in notes:
         add(n + "\n")
-    findings = observations(main, sweep, ablation, corners or {})
+    findings = observations(main, sweep, ablation, corners or {}, other, (style, other_style))
     if findings:
         add("## What the numbers say\n")
         for f in findings:
@@ -745,6 +847,31 @@ def render_report(
     add("")
     if "gallery" in pictures:
         add(f"![learned borders]({pictures['gallery']})\n")
+
+    if other:
+        add(f"## The teacher's style: `{style}` (main run) vs `{other_style}`, on the same trials\n")
+        add(f"The {len(other)} trials of the main run (same start poses and seeds) with the teacher style "
+            f"`{other_style}`: " + _STYLE_TEXT.get(other_style, other_style) + "\n")
+        add(style_table(main, other, (style, other_style)))
+        add("")
+        add(f"All four combinations with the `{other_style}` teacher:\n")
+        add(methods_table(other))
+        add("")
+        oc = other_corners or {}
+        if PAPER_METHOD in oc and OUR_METHOD in oc and corners and PAPER_METHOD in corners and OUR_METHOD in corners:
+            rows = []
+            for label, cc in ((style, corners), (other_style, oc)):
+                (pn, pf), (tn, tf) = cc[PAPER_METHOD], cc[OUR_METHOD]
+                rows.append([f"`{label}`", _cm(pn), _cm(pf), _cm(tn), _cm(tf)])
+            add("Mean distance (cm) to the true border within 0.5 m of a corner and elsewhere:\n")
+            add(_table(["teacher", "paper's: corners", "elsewhere", "ours: corners", "elsewhere"], rows, "lrrrr"))
+            add("")
+        failed_other = [r for r in other if not r.success]
+        if failed_other:
+            add(f"Failed trials with the `{other_style}` teacher:\n")
+            add(_table(["map", "trial", "seed", "reason"],
+                       [[r.map_name, str(r.trial), str(r.seed), r.reason] for r in failed_other], "lrrl"))
+            add("")
 
     add("## Teaching time\n")
     add(f"From entering Record to done (the robot still for 10 s), as the paper measures it. Linear fit over the "
@@ -805,7 +932,8 @@ def render_report(
         add(f"![dataset]({pictures['dataset']})\n")
 
     add("## Reproduce\n")
-    add("```sh\nvborders evaluate --full --out docs/evaluation   # this report (main run, noise sources, sweep)\n"
+    add("```sh\nvborders evaluate --full --out docs/evaluation   # this report (main run, noise sources, sweep, "
+        "other teacher style)\n"
         "vborders evaluate --quick --out out/eval-quick    # 2 trials, a smoke run\n"
         "vborders dataset --check                          # regenerate the dataset and compare it with the files\n"
         "vborders dataset out/dataset                      # write the 10 scenario files\n```\n")

@@ -19,10 +19,19 @@ Format (every length in metres, every time in seconds, map-frame coordinates)::
     noise:
       odometry:     {alpha1: 0.01, alpha2: 0.001, alpha3: 0.01, alpha4: 0.001}
       localization: {sigma_xy_m: 0.03, sigma_theta_deg: 1.5, rate_hz: 5, ...}
-    teacher:  {speed_m_s: 0.2, lead_m: 0.8, hide_at_s: 30, hide_for_s: 5, ...}  # TeacherConfig
+    teacher:  {style: guide, speed_m_s: 0.2, lead_m: 0.8, hide_at_s: 30, ...}  # TeacherConfig
     teaching: {keep_off_method: exact, border_source: robot_path, done_after_still_s: 10,
                controller: {stop_distance_m: 0.5, v_max: 0.4, ...}}           # TeachingConfig
     markers:  {dictionary: DICT_4X4_50, marker_length_m: ..., ...}           # MarkerConfig
+    trials:                      # optional: further start poses and seeds of the same teaching
+      - {start_pose: [1.2, 1.0, 0.0], seed: 1}
+      - {start_pose: [0.6, 2.8, -0.5], seed: 2}
+
+``teacher.style``: ``walk`` (the person walks along the border line, the robot chasing the cube
+cuts the corners) or ``guide`` (the default: the person leads the robot round every corner); see
+``sim.teacher``. ``trials`` (the evaluation's dataset files have it): trial K (1-based) is the
+scenario with K's ``start_pose`` and ``seed`` instead of the top-level ones (``with_trial``,
+``vborders simulate FILE --trial K``); without ``--trial`` the top-level ones are used.
 
 The override sections take the fields of the named configuration classes (their docstrings give
 the meaning and the defaults); enums are written by value (``exact``, ``robot_path``). An unknown
@@ -56,6 +65,14 @@ from .teacher import TeacherConfig
 LAB = "lab"
 
 
+@dataclass(frozen=True)
+class ScenarioTrial:
+    """One entry of a scenario's ``trials``: the robot's true start pose and the seed."""
+
+    start_pose: Pose2D
+    seed: int
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """One simulated teaching (see the module docstring for the meaning of the fields).
@@ -79,6 +96,7 @@ class Scenario:
     teaching: TeachingConfig = field(default_factory=TeachingConfig)
     markers: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
+    trials: tuple[ScenarioTrial, ...] = ()
 
     def __post_init__(self) -> None:
         where = str(self.source) if self.source else "scenario"
@@ -90,6 +108,16 @@ class Scenario:
     @property
     def border_length_m(self) -> float:
         return perimeter(self.border)
+
+    def with_trial(self, k: int) -> Scenario:
+        """The scenario of trial ``k`` (1-based) of ``trials``: its start pose and seed."""
+        if not self.trials:
+            raise ConfigError(f"{self.where('trials')}: expected a list of trials for --trial {k}, got none")
+        if not 1 <= k <= len(self.trials):
+            where = self.source or "scenario"
+            raise ConfigError(f"argument --trial: expected 1..{len(self.trials)} ({where}), got {k}")
+        t = self.trials[k - 1]
+        return dataclasses.replace(self, start_pose=t.start_pose, seed=t.seed)
 
     def where(self, key: str) -> str:
         """``<file>: key '<key>'`` for error messages."""
@@ -132,6 +160,7 @@ _TOP_KEYS = (
     "teacher",
     "teaching",
     "markers",
+    "trials",
 )
 _REQUIRED = ("map", "border", "keep_off", "start_pose")
 
@@ -173,13 +202,9 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
 
     border = _points(doc["border"], file, "border")
     keep_off = _enum(KeepOffSide, doc["keep_off"], file, "keep_off")
-    pose = doc["start_pose"]
-    if not (isinstance(pose, list) and len(pose) == 3 and all(_is_number(v) for v in pose)):
-        raise ConfigError(f"{file}: key 'start_pose': expected [x, y, yaw] (m, m, rad), got {pose!r}")
-    start = Pose2D(float(pose[0]), float(pose[1]), float(pose[2]))
-    seed = doc.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"{file}: key 'seed': expected an integer >= 0, got {seed!r}")
+    start = _pose(doc["start_pose"], file, "start_pose")
+    seed = _seed(doc.get("seed", 0), file, "seed")
+    trials = _trials(doc.get("trials"), file)
     time_limit = _number(doc.get("time_limit_s", 600.0), file, "time_limit_s", positive=True)
     cancel = doc.get("cancel_at_s")
     cancel_at = None if cancel is None else _number(cancel, file, "cancel_at_s", positive=True)
@@ -216,10 +241,41 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
             teaching=build_dataclass(TeachingConfig, doc.get("teaching"), file, "teaching"),
             markers=dict(markers),
             source=source,
+            trials=trials,
         )
     except ConfigError as exc:
         msg = str(exc)
         raise ConfigError(msg if msg.startswith(file) else f"{file}: {msg}") from None
+
+
+def _pose(pose: Any, file: str, key: str) -> Pose2D:
+    if not (isinstance(pose, list) and len(pose) == 3 and all(_is_number(v) for v in pose)):
+        raise ConfigError(f"{file}: key '{key}': expected [x, y, yaw] (m, m, rad), got {pose!r}")
+    return Pose2D(float(pose[0]), float(pose[1]), float(pose[2]))
+
+
+def _seed(seed: Any, file: str, key: str) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError(f"{file}: key '{key}': expected an integer >= 0, got {seed!r}")
+    return seed
+
+
+def _trials(value: Any, file: str) -> tuple[ScenarioTrial, ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, list):
+        raise ConfigError(f"{file}: key 'trials': expected a list of {{start_pose, seed}}, got {value!r}")
+    out = []
+    for i, item in enumerate(value):
+        key = f"trials[{i}]"
+        if not isinstance(item, dict):
+            raise ConfigError(f"{file}: key '{key}': expected a mapping {{start_pose, seed}}, got {item!r}")
+        _check_keys(item, ("start_pose", "seed"), file, f"{key}.")
+        if "start_pose" not in item:
+            raise ConfigError(f"{file}: key '{key}.start_pose': expected a value, got no such key")
+        out.append(ScenarioTrial(_pose(item["start_pose"], file, f"{key}.start_pose"),
+                                 _seed(item.get("seed", 0), file, f"{key}.seed")))
+    return tuple(out)
 
 
 def _check_marker_keys(markers: dict[str, Any], file: str) -> None:

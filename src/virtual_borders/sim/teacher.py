@@ -1,8 +1,18 @@
 """The simulated person: carries the marker cube along the border and shows its colours.
 
+Two styles (``TeacherStyle``):
+
+* WALK: the natural way a person teaches with the cube: walk along the border line at walking
+  pace with the cube on the line, waiting while the robot lags (the robot more than ``lead_m``
+  from the cube's next position, or that position out of the robot's view). The
+  robot chases the cube and stops ``stop_distance`` short of it, so it cuts the corners (the
+  paper's "human-robot interaction" error); the marker trail follows the person's border. To
+  close the loop the person walks on past the start until the robot stands at the start.
+* GUIDE: a person who leads a follower round every corner, described next.
+
 The robot follows the cube and stops ``stop_distance`` short of it, so a person who simply
 walked the border would see the robot cut every corner by a good part of that distance. The
-simulated teacher walks the way an attentive person leads a follower instead:
+GUIDE teacher walks the way an attentive person leads a follower instead:
 
 * on the straight, the cube is kept ``lead_m`` ahead of the robot along the border (the robot's
   progress is its true position projected onto the border), walking at most ``speed_m_s``: the
@@ -27,8 +37,11 @@ Throughout, like a person watching the robot, the teacher keeps the cube inside 
 (``ViewCone``: a margin inside the field of view, beyond the nearest visible floor). The cube sits
 on the floor (its centre at half its size) with a slowly wandering placement error
 (``placement_noise_m``); the shown face is turned towards the robot up to a face-angle error
-(``face_angle_noise_deg``). ``hide_at_s`` / ``hide_for_s`` take the cube out of the scene for a
-while (the person leaves the robot's view). All randomness comes from the generator passed in.
+(``face_angle_noise_deg``). A person stands on free floor: the first placement, and with WALK
+every position, is pulled back towards the robot onto free floor when it falls on an obstacle
+(GUIDE's holds past a corner stay where they are: pulled back, the robot would never reach the
+corner). ``hide_at_s`` / ``hide_for_s`` take the cube out of the scene for a while (the person
+leaves the robot's view). All randomness comes from the generator passed in.
 """
 
 from __future__ import annotations
@@ -64,6 +77,13 @@ class Colour(Enum):
     RED = "red"
 
 
+class TeacherStyle(Enum):
+    """How the simulated person walks the border (see the module docstring)."""
+
+    WALK = "walk"
+    GUIDE = "guide"
+
+
 class TeacherPhase(Enum):
     LEAD = "lead"
     RECORD = "record"
@@ -87,9 +107,13 @@ class _Manoeuvre(Enum):
 @dataclass(frozen=True)
 class TeacherConfig:
     """The simulated person. Lengths in metres, times in seconds, angles in degrees.
-    ``corner_hold_m`` None: 1 cm more than the robot's stop distance, so the robot comes to rest
-    just past the corner and reaches it (within ``corner_reach_m``) without creeping."""
+    ``style``: how the border is walked (``TeacherStyle``; GUIDE by default, the evaluation's
+    protocol uses WALK). ``speed_m_s``: the walking pace. ``corner_hold_m`` None: 1 cm more than
+    the robot's stop distance, so the robot comes to rest just past the corner and reaches it
+    (within ``corner_reach_m``) without creeping; WALK walks this far past the start to close
+    the loop."""
 
+    style: TeacherStyle = TeacherStyle.GUIDE
     speed_m_s: float = 0.2
     lead_m: float = 0.8
     corner_angle_deg: float = 30.0
@@ -108,6 +132,8 @@ class TeacherConfig:
     hide_for_s: float = 0.0
 
     def __post_init__(self) -> None:
+        if not isinstance(self.style, TeacherStyle):
+            raise ConfigError(f"teacher.style: expected one of walk, guide, got {self.style!r}")
         positive = (
             "speed_m_s",
             "lead_m",
@@ -302,6 +328,9 @@ class Teacher:
         self._placement = config.placement_noise_m * self._normal(2)
         self._face_err = math.radians(config.face_angle_noise_deg) * float(rng.standard_normal())
         self._keep_off_point: FloatArray | None = None
+        # WALK: the person's arc length along the border (None until recording starts).
+        self._s_cube: float | None = None
+        self._robot_stop_m = robot_stop_m
         self.log: list[tuple[float, str]] = []
 
     def _normal(self, n: int) -> FloatArray:
@@ -343,7 +372,8 @@ class Teacher:
         if self.phase is TeacherPhase.LEAD:
             return 0.0
         if self.phase is TeacherPhase.RECORD:
-            done = self._s_robot / max(self.path.length, 1e-9)
+            s = self._s_robot if self._s_cube is None else self._s_cube - self.config.lead_m
+            done = s / max(self.path.length, 1e-9)
             return 0.1 + 0.8 * min(1.0, max(0.0, done))
         if self.phase is TeacherPhase.FINISH:
             return 0.9
@@ -360,7 +390,8 @@ class Teacher:
         dt = 0.0 if self._t is None else max(0.0, t - self._t)
         self._t = t
         if self._pos is None:
-            self._pos = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
+            first = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
+            self._pos = self._on_free_floor(robot, first)
         self._note_stillness(t, robot)
         hidden = cfg.hide_at_s is not None and cfg.hide_at_s <= t < cfg.hide_at_s + cfg.hide_for_s
         if self.cancel_at_s is not None and t >= self.cancel_at_s and self.phase is not TeacherPhase.CANCELLED:
@@ -404,6 +435,7 @@ class Teacher:
 
     def _advance(self, t: float, dt: float, robot: Pose2D) -> None:
         assert self._pos is not None
+        cfg = self.config
         if self._pending is not None and t >= self._pending[0]:
             self._set_phase(t, self._pending[1])
             self._pending = None
@@ -412,6 +444,8 @@ class Teacher:
                 self._keep_off_point = self._choose_keep_off_point(robot.xy)
         if self.phase is TeacherPhase.LEAD:
             desired = self._lead(t, dt, robot)
+        elif self.phase is TeacherPhase.RECORD and self.config.style is TeacherStyle.WALK:
+            desired = self._record_walk(t, dt, robot)
         elif self.phase is TeacherPhase.RECORD:
             desired = self._record(t, dt, robot)
         elif self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD):
@@ -419,7 +453,12 @@ class Teacher:
             desired = self._keep_off_point
         else:
             desired = self._pos
-        self._walk_to(self.view.clamp(robot, desired), dt)
+        target = self.view.clamp(robot, desired)
+        if cfg.style is TeacherStyle.WALK:
+            # Not GUIDE's holds: pulled back from a wall towards the robot, a hold would stop it
+            # short of its corner for good (WALK's swing at the start walks on regardless).
+            target = self._on_free_floor(robot, target)
+        self._walk_to(target, dt)
         point = self._keep_off_point
         if self.phase is TeacherPhase.FINISH and point is not None and float(np.hypot(*(self._pos - point))) < 0.01:
             self._set_phase(t, TeacherPhase.HOLD)
@@ -491,6 +530,37 @@ class Teacher:
                 self._start_swing(robot, corner.e_in, corner.e_out, on_straight=self._next_corner)
         return desired
 
+    def _record_walk(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
+        """Blue, WALK: along the border line at walking pace, waiting while the robot lags; once
+        round, on past the start until the robot (stopping short of the cube) stands on it."""
+        cfg = self.config
+        path = self.path
+        assert self._pos is not None
+        s_r, _ = path.project(robot.xy, self._s_robot - 0.2, self._s_robot + cfg.lead_m + 0.5)
+        self._s_robot = max(self._s_robot, s_r)
+        if self._s_cube is None:
+            # The lead left the cube on the first edge a little ahead of the robot.
+            self._s_cube, _ = path.project(self._pos, 0.0, min(path.length, 2.0 * cfg.lead_m + 1.0))
+        if self._manoeuvre is _Manoeuvre.WAIT:
+            return self._pos
+        end = path.length + self.hold_m
+        if self._s_cube < end:
+            nxt = min(end, self._s_cube + cfg.speed_m_s * dt)
+            p = path.at(nxt)
+            # The person waits on the robot by how far away it is, not by its progress along the
+            # border: a follower that cuts a corner is never "level" with the person on the line.
+            if float(np.hypot(*(p - robot.xy))) <= cfg.lead_m and self._in_view(robot, p):
+                self._s_cube = nxt
+        else:
+            gap = float(np.hypot(*(self._pos - robot.xy)))
+            if self._robot_still(t) or gap <= self._robot_stop_m + 0.03:
+                self._begin_wait(t, TeacherPhase.FINISH)
+        return path.at(self._s_cube)
+
+    def _in_view(self, robot: Pose2D, point: FloatArray) -> bool:
+        """Whether the camera sees the cube at ``point`` (2,) without the person stepping aside."""
+        return bool(np.allclose(self.view.clamp(robot, point), point, atol=1e-9))
+
     def _next_corner(self) -> None:
         self._manoeuvre = _Manoeuvre.FOLLOW
         self._corner = min(self._corner + 1, len(self.path.corners) - 1)
@@ -535,7 +605,10 @@ class Teacher:
         centre, r, a, a_end = self._swing
         target = centre + r * np.array([math.cos(a), math.sin(a)])
         # The angle advances only once the cube has caught up with it: a walking pace on the arc.
-        if float(np.hypot(*(self._pos - target))) < 0.02:
+        # WALK walks the arc at its pace whatever: where the arc passes through a wall the cube is
+        # held short of it (on free floor) and never catches up.
+        walk = self.config.style is TeacherStyle.WALK
+        if walk or float(np.hypot(*(self._pos - target))) < 0.02:
             step = self.config.speed_m_s * dt / r
             a = a_end if abs(a_end - a) <= step else a + math.copysign(step, a_end - a)
             self._swing = (centre, r, a, a_end)
@@ -596,3 +669,21 @@ class Teacher:
 
     def _is_free(self, p: FloatArray) -> bool:
         return True if self._free_at is None else bool(self._free_at(p))
+
+    def _standable(self, p: FloatArray) -> bool:
+        """Free floor under the cube: its centre and its four sides."""
+        h = 0.5 * self.cube.size_m
+        around = p + np.array([[0.0, 0.0], [h, 0.0], [-h, 0.0], [0.0, h], [0.0, -h]])
+        return all(self._is_free(q) for q in around)
+
+    def _on_free_floor(self, robot: Pose2D, p: FloatArray) -> FloatArray:
+        """``p`` (2,) if the cube can stand there, else the nearest standable point on the way
+        back to the robot (a person cannot hold the cube inside a wall or a cupboard)."""
+        if self._free_at is None or self._standable(p):
+            return p
+        here = robot.xy
+        for f in np.linspace(0.95, 0.0, 20):
+            q = here + f * (p - here)
+            if self._standable(q):
+                return np.asarray(q, dtype=np.float64)
+        return p
