@@ -39,6 +39,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--quick", action="store_true", help="a smoke run: 1 trial on the 4 m and 5 m borders only")
     p.add_argument("--dataset", type=Path, default=None, metavar="DIR",
                    help="dataset folder (default: the committed files in virtual_borders/data/evaluation)")
+    p.add_argument("--teacher", choices=("walk", "guide"), default="walk",
+                   help="how the simulated person teaches: walk the border line (default) or guide the robot "
+                   "round each corner")
+    p.add_argument("--both-styles", action="store_true",
+                   help="also run the main trials with the other teacher style (on by default with --full)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--make-dataset", type=Path, default=None, metavar="DIR",
@@ -90,6 +95,7 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
     from ..evaluation.pipeline import EvaluationOptions, command_line, evaluate
+    from ..sim.teacher import TeacherStyle
 
     if args.make_dataset is not None:
         return cmd_dataset(argparse.Namespace(dir=args.make_dataset, check=False))
@@ -113,6 +119,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
         plots=not args.no_plots,
         command=command_line(),
+        teacher=TeacherStyle(args.teacher),
+        compare_styles=True if args.both_styles else None,
     )
     result = evaluate(options)
     _print_headline(result.summary, result.main_wall_time_s, len(result.main))
