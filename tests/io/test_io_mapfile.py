@@ -163,8 +163,8 @@ WAREHOUSE = [
 
 @pytest.mark.parametrize(
     ("yaml_path", "shape", "resolution", "origin", "counts"),
-    REAL_MAPS,
-    ids=[p[0].stem for p in REAL_MAPS],
+    REAL_MAPS + WAREHOUSE,
+    ids=[p[0].stem for p in REAL_MAPS + WAREHOUSE],
 )
 def test_real_maps_load_to_their_provenance_counts(
     yaml_path: Path,
@@ -173,33 +173,15 @@ def test_real_maps_load_to_their_provenance_counts(
     origin: tuple[float, float, float],
     counts: dict[int, int],
 ) -> None:
+    if not yaml_path.exists():
+        # Only the warehouse maps are read from the shared folder (1.7 MB images, not copied).
+        pytest.skip(f"{yaml_path} absent: the warehouse images are not copied into tests/")
     grid = load_map(yaml_path)
     assert grid.shape == shape
     assert grid.resolution == resolution
     assert grid.origin == Pose2D(*origin)
     assert value_counts(grid.data) == counts
     assert grid.data.flags.c_contiguous
-
-
-@pytest.mark.parametrize(
-    ("yaml_path", "shape", "resolution", "origin", "counts"),
-    WAREHOUSE,
-    ids=[p[0].stem for p in WAREHOUSE],
-)
-def test_warehouse_maps_from_the_shared_folder(
-    yaml_path: Path,
-    shape: tuple[int, int],
-    resolution: float,
-    origin: tuple[float, float, float],
-    counts: dict[int, int],
-) -> None:
-    if not yaml_path.exists():
-        pytest.skip(f"{yaml_path} absent: the 1.7 MB warehouse images are not copied into tests/")
-    grid = load_map(yaml_path)
-    assert grid.shape == shape
-    assert grid.resolution == resolution
-    assert grid.origin == Pose2D(*origin)
-    assert value_counts(grid.data) == counts
 
 
 def test_real_map_rows_are_flipped_against_the_image() -> None:
