@@ -23,6 +23,10 @@ class TeachingError(VirtualBordersError):
     """A teaching session was used wrongly or could not produce a border."""
 
 
+class OutputError(VirtualBordersError):
+    """An output file or folder cannot be written (exists as a file, no permission, disk full)."""
+
+
 class ConfigError(VirtualBordersError):
     """A configuration, scenario or calibration file has a missing or bad key."""
 

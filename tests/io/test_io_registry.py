@@ -304,7 +304,7 @@ def test_failed_save_keeps_the_old_registry_and_leaves_no_temp(tmp_path: Path, m
         raise OSError(5, "I/O error")
 
     monkeypatch.setattr(atomic.os, "replace", failing_replace)
-    with pytest.raises(OSError):
+    with pytest.raises(RegistryError, match="I/O error"):
         save_registry(r.add(border(TRI)), path)
     assert path.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["lab.borders.json"]

@@ -17,6 +17,7 @@ from ..core.border import Border, KeepOffSide
 from ..core.fusion import border_cells
 from ..core.grid import OccupancyGrid
 from ..errors import BorderError, ConfigError, RegistryError
+from ..io.outputs import check_outputs
 from ..io.registry import Registry, load_registry, registry_path_for, same_file, save_registry
 
 
@@ -101,38 +102,6 @@ def _load_prior_and_registry(out: Path, prior_path: Path | None) -> tuple[Regist
     if prior_path is None:
         raise RegistryError(f"{reg_path}: no registry beside {out} (was it written by `vborders apply`?)")
     return Registry(prior=prior_path), reg_path
-
-
-_IMAGE_SUFFIXES = (".pgm", ".png", ".bmp")
-
-
-def map_files(yaml_path: Path) -> list[Path]:
-    """The files a map YAML path may stand for: itself and the images save_map may write beside it."""
-    return [yaml_path, *(yaml_path.with_suffix(s) for s in _IMAGE_SUFFIXES)]
-
-
-def check_outputs(prior_yaml: Path, outputs: dict[str, Path | None]) -> None:
-    """Refuse outputs that would overwrite the prior (its YAML or image) or each other, or that
-    cannot be created, before anything is written."""
-    from ..io.mapfile import read_map_yaml
-
-    protected = [prior_yaml, read_map_yaml(prior_yaml).image]
-    claimed: dict[Path, str] = {}
-    for arg, path in outputs.items():
-        if path is None:
-            continue
-        for f in map_files(path):
-            if any(same_file(f, q) for q in protected):
-                raise ConfigError(f"argument {arg}: {path} would overwrite the prior map ({f}); choose another name")
-            key = f.resolve()
-            if key in claimed and claimed[key] != arg:
-                raise ConfigError(f"argument {arg}: {path} would overwrite the output of {claimed[key]} ({f})")
-            claimed[key] = arg
-        parent = path.resolve().parent
-        while not parent.exists():
-            parent = parent.parent
-        if not parent.is_dir():
-            raise ConfigError(f"argument {arg}: cannot create {path}: {parent} is not a folder")
 
 
 def posterior_mode(registry: Registry) -> Any:

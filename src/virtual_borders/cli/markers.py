@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigError
-from ..io.atomic import atomic_write_bytes, atomic_write_text
+from ..io.atomic import atomic_write_bytes, atomic_write_text, ensure_dir
 
 if TYPE_CHECKING:
     from ..interfaces.cube import CubeFace, CubeLayout
@@ -67,7 +67,7 @@ def cmd_make(args: argparse.Namespace) -> int:
         marker_length_m=MARKER_FRACTION * size_cm / 100.0,
     )
     layout = cube_face_markers(config)
-    out: Path = args.out
+    out: Path = ensure_dir(args.out)
     written = []
     for face in _one_face_per_colour(layout):
         path = out / f"face_{face.colour.value}_id{face.marker_id}.png"

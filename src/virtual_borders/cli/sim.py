@@ -68,9 +68,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _run(scenario: Any, out: Path, animation: bool, progress: bool) -> int:
+    from ..io.atomic import ensure_dir
     from ..sim.outputs import write_trial
     from ..sim.runner import run_scenario
 
+    ensure_dir(out)  # before the run: a bad --out must not cost the simulation
     bar = _progress_bar(scenario.name) if progress else None
     finished = False
     try:

@@ -57,7 +57,7 @@ from ..core.geometry import (
 )
 from ..core.grid import OccupancyGrid
 from ..errors import ConfigError
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_write_text, ensure_dir
 
 # Cells at or above this are obstacles (nav2's default occupied threshold, as the simulator uses).
 OBSTACLE_THRESHOLD = 65
@@ -517,7 +517,7 @@ def dataset_files(maps: Sequence[DatasetMap]) -> dict[str, str]:
 
 def write_dataset(directory: Path, config: DatasetConfig | None = None) -> list[Path]:
     """Generate the dataset and write its files into ``directory`` (made if missing)."""
-    directory.mkdir(parents=True, exist_ok=True)
+    ensure_dir(directory)
     out = []
     for name, text in dataset_files(make_dataset(config)).items():
         path = directory / name

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_write_text, ensure_dir
 from ..sim.teacher import TeacherStyle
 from .dataset import DatasetMap, deep_merge, load_dataset
 from .report import corner_deviation, render_report, summarize, write_csv, write_summary
@@ -125,7 +125,7 @@ def evaluate(
             raise ConfigError(f"argument --trials: {m.name} has {len(m.trials)} trials, expected >= {options.trials}")
     workers = options.workers or default_workers()
     out = options.out
-    out.mkdir(parents=True, exist_ok=True)
+    ensure_dir(out)
 
     # The teacher's style is part of the protocol: every run (main, ablation, sweep) uses it.
     base = deep_merge({"teacher": {"style": options.teacher.value}}, options.overrides)

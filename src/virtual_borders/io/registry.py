@@ -127,7 +127,10 @@ def registry_to_json(registry: Registry, path: Path) -> str:
 
 def save_registry(registry: Registry, path: str | os.PathLike[str]) -> Path:
     p = Path(path)
-    atomic_write_text(p, registry_to_json(registry, p))
+    try:
+        atomic_write_text(p, registry_to_json(registry, p))
+    except OSError as exc:
+        raise RegistryError(f"{p}: cannot write the registry ({exc.strerror or exc})") from None
     return p
 
 

@@ -114,7 +114,13 @@ class TeachNode:
             rospy.Service("~undo", Trigger, lambda _req: self._answer(self.core.undo)),
             rospy.Service("~save", Trigger, lambda _req: self._answer(self._save)),
         ]
-        self._watchdog = rospy.Timer(rospy.Duration(1.0 / params.rate), self._on_watchdog)
+        self._watchdog = rospy.Timer(
+            # reset=True: without it rospy's timer thread dies when ROS time moves backwards, and
+            # nothing would stop the robot on stale inputs any more.
+            rospy.Duration(1.0 / params.rate),
+            self._on_watchdog,
+            reset=True,
+        )
         rospy.on_shutdown(self._on_shutdown)
 
     # ------------------------------------------------------------- inputs
@@ -126,7 +132,11 @@ class TeachNode:
             self._rospy.logerr("ignoring the prior map: %s", exc)
             return
         with self._lock:
-            self.core.set_prior(grid, None)
+            try:
+                self.core.set_prior(grid, None)
+            except VirtualBordersError as exc:
+                self._rospy.logerr("cannot use the prior map: %s", exc)
+                return
             self._publish_maps()
             self._publish_state()
         self._rospy.loginfo("prior map from topic (%d x %d cells, %.3f m)", grid.width, grid.height, grid.resolution)

@@ -38,6 +38,9 @@ _MARKER_REFRESH_S = 0.5
 
 InterfaceFactory = Callable[[CameraIntrinsics, CameraMount], "HumanRobotInterface"]
 
+# A frame older than the last one by more than this is a jump of ROS time, not jitter (s).
+TIME_JUMP_BACK_S = 1.0
+
 
 # ---------------------------------------------------------------------------------------------
 # Parameters
@@ -213,6 +216,19 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
         raise ConfigError(f"parameter ~output_yaml: expected a .yaml path, got {str(out)!r}")
     if out is not None and prior is not None and same_file(out, prior):
         raise ConfigError(f"parameter ~output_yaml: must not be the prior map {str(prior)!r} (it is never overwritten)")
+    if out is not None and prior is not None and prior.exists():
+        from ..io.outputs import check_outputs
+
+        # ~save writes the posterior, its mask and the prior copy beside ~output_yaml: none of
+        # them may land on the prior's YAML or image.
+        check_outputs(
+            prior,
+            {
+                "~output_yaml": out,
+                "~output_yaml (keepout mask)": out.with_name(out.stem + "_keepout.yaml"),
+                "~output_yaml (mask params)": out.with_name(out.stem + "_keepout_params.yaml"),
+            },
+        )
     if (v["auto_save"] or v["resume"]) and out is None:
         raise ConfigError("parameters ~auto_save and ~resume: expected ~output_yaml to be set")
     return TeachParams(
@@ -318,13 +334,19 @@ class TeachCore:
         """A new prior map (from the map topic or the file). Returns True: the map changed.
 
         Taught borders stay (they are in the map frame) and are merged into the new prior."""
-        self.base_prior = grid
-        self._prior_path = path
+        old_path, self._prior_path = self._prior_path, path
         if self.registry is None:
-            self.registry = Registry(prior=self._registry_prior_path())
+            registry = Registry(prior=self._registry_prior_path())
             if self.params.resume and not self._resumed:
+                try:
+                    registry = self._resume(registry)
+                except VirtualBordersError:
+                    # Never fall back to an empty registry: a later save would erase the borders.
+                    self._prior_path = old_path
+                    raise
                 self._resumed = True
-                self.registry = self._resume(self.registry)
+            self.registry = registry
+        self.base_prior = grid
         self.posterior = self.registry.posterior(grid)
         if self.session is not None and self.session.state not in ACTIVE:
             self.session.reset(self.posterior)
@@ -395,6 +417,11 @@ class TeachCore:
         session = self.session
         if session is None:
             return FrameResult(None, TeachingState.IDLE)
+        if self._last_t is not None and t < self._last_t - TIME_JUMP_BACK_S:
+            # ROS time jumped back (a simulator reset, a looping bag): clamping would freeze the
+            # session's clock, so its timeouts would never fire; start the teaching afresh.
+            session.reset(self.posterior)
+            self._last_t = None
         # Frames may arrive slightly out of order; the session needs a monotonic time.
         t = t if self._last_t is None else max(t, self._last_t)
         self._last_t = t

@@ -19,7 +19,7 @@ import json
 from pathlib import Path
 
 from ..core.border import Border
-from ..io.atomic import atomic_write_text
+from ..io.atomic import atomic_write_text, ensure_dir
 from ..io.mapfile import save_map
 from ..io.nav2 import export_keepout_mask, write_keepout_filter_params
 from ..io.registry import Registry, registry_path_for, save_registry
@@ -39,7 +39,7 @@ def write_trial(
     caller reads the clock, the simulation only knows simulated time).
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    ensure_dir(out)
     files: dict[str, Path] = {}
     scenario = result.scenario
     if scenario.map_path is None:

@@ -165,6 +165,7 @@ class TeachingSession:
         self._machine = TeachingMachine()
         self._controller.reset()
         self._queue.clear()
+        self._last_t = None
         self._setup(prior)
 
     def step(self, t: float, pose_in_map: Pose2D | None, observation: object) -> StepResult:
