@@ -123,7 +123,7 @@ def write_posterior(
     always be rebuilt from it)."""
     from ..io.mapfile import save_map
 
-    check_outputs(registry.prior, {"--out": out, "--nav2-mask": nav2_mask})
+    check_outputs(registry.prior, {"argument --out": out, "argument --nav2-mask": nav2_mask})
     posterior = registry.posterior(prior)
     if nav2_mask is not None:
         from ..io.nav2 import export_keepout_mask
@@ -144,7 +144,7 @@ def cmd_apply(args: argparse.Namespace) -> int:
         raise ConfigError(f"argument --value: expected an occupancy in 1..100, got {args.value}")
     polygon = parse_polygon(args.polygon)
     prior = load_map(args.prior)
-    check_outputs(args.prior, {"--out": out, "--nav2-mask": args.nav2_mask})
+    check_outputs(args.prior, {"argument --out": out, "argument --nav2-mask": args.nav2_mask})
     registry, reg_path = _load_prior_and_registry(out, args.prior)
     source = "cli"
     try:

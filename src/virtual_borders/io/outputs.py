@@ -26,13 +26,13 @@ def check_outputs(prior_yaml: Path, outputs: dict[str, Path | None]) -> None:
             continue
         for f in map_files(path):
             if any(same_file(f, q) for q in protected):
-                raise ConfigError(f"argument {arg}: {path} would overwrite the prior map ({f}); choose another name")
+                raise ConfigError(f"{arg}: {path} would overwrite the prior map ({f}); choose another name")
             key = f.resolve()
             if key in claimed and claimed[key] != arg:
-                raise ConfigError(f"argument {arg}: {path} would overwrite the output of {claimed[key]} ({f})")
+                raise ConfigError(f"{arg}: {path} would overwrite the output of {claimed[key]} ({f})")
             claimed[key] = arg
         parent = path.resolve().parent
         while not parent.exists():
             parent = parent.parent
         if not parent.is_dir():
-            raise ConfigError(f"argument {arg}: cannot create {path}: {parent} is not a folder")
+            raise ConfigError(f"{arg}: cannot create {path}: {parent} is not a folder")

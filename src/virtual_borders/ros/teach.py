@@ -219,14 +219,14 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
     if out is not None and prior is not None and prior.exists():
         from ..io.outputs import check_outputs
 
-        # ~save writes the posterior, its mask and the prior copy beside ~output_yaml: none of
-        # them may land on the prior's YAML or image.
+        # ~save writes the posterior and its mask beside ~output_yaml: none of them may land on
+        # the prior's YAML or image.
         check_outputs(
             prior,
             {
-                "~output_yaml": out,
-                "~output_yaml (keepout mask)": out.with_name(out.stem + "_keepout.yaml"),
-                "~output_yaml (mask params)": out.with_name(out.stem + "_keepout_params.yaml"),
+                "parameter ~output_yaml": out,
+                "parameter ~output_yaml (its keepout mask)": out.with_name(out.stem + "_keepout.yaml"),
+                "parameter ~output_yaml (its mask params)": out.with_name(out.stem + "_keepout_params.yaml"),
             },
         )
     if (v["auto_save"] or v["resume"]) and out is None:
