@@ -72,7 +72,11 @@ def test_apply_writes_posterior_and_registry_and_leaves_the_prior(
     assert rc == 0, err
     assert "b1" in stdout
     assert snapshot(prior_yaml.parent) == before
-    assert sorted(p.name for p in out.parent.iterdir()) == ["lab.borders.json", "lab.pgm", "lab.yaml"]
+    # The whole bundle, one naming scheme: posterior, registry, keepout mask and its filter params.
+    assert sorted(p.name for p in out.parent.iterdir() if not p.name.startswith(".")) == [
+        "lab.borders.json", "lab.pgm", "lab.yaml", "lab_keepout.pgm", "lab_keepout.yaml", "lab_keepout_params.yaml",
+    ]
+    assert [p.name for p in out.parent.iterdir() if p.name.startswith(".")] == [".lab.borders.json.lock"]
 
     reg = load_registry(out.parent / "lab.borders.json")
     assert reg.ids() == ["b1"]
@@ -156,8 +160,24 @@ def test_nav2_mask_is_written(tmp_path: Path, prior_yaml: Path, capsys: pytest.C
     assert kept.sum() == 96
     assert np.all(mask.data[kept] == 100)
     assert np.all(mask.data[~kept] == 0)  # the prior's walls and unknown cells are not in the mask
-    # remove rewrites the mask too.
-    assert run(["borders", "remove", "b1", "--map", str(out), "--nav2-mask", str(mask_yaml)], capsys)[0] == 0
+    # The filter parameters go beside the mask and name it.
+    params = mask_yaml.with_name("keepout_params.yaml")
+    assert str(mask_yaml.resolve()) in params.read_text()
+    # The registry records the mask, so remove (without --nav2-mask) rewrites it too.
+    assert reg.outputs["keepout_mask"] == "keepout.yaml"
+    assert run(["borders", "remove", "b1", "--map", str(out)], capsys)[0] == 0
+    assert np.all(load_map(mask_yaml).data == 0)
+    assert not (out.parent / "lab_keepout.yaml").exists()
+
+
+def test_undo_rewrites_the_default_mask(tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Before the workspace, `borders undo` without --nav2-mask left the old mask keeping off the
+    # undone border.
+    out = tmp_path / "lab.yaml"
+    assert run(apply_args(prior_yaml, out, POLY_A, "--keep-off", "inside"), capsys)[0] == 0
+    mask_yaml = tmp_path / "lab_keepout.yaml"
+    assert np.count_nonzero(load_map(mask_yaml).data == 100) == 96
+    assert run(["borders", "undo", "--map", str(out)], capsys)[0] == 0
     assert np.all(load_map(mask_yaml).data == 0)
 
 
@@ -368,16 +388,18 @@ def test_nav2_mask_over_a_map_is_refused(
 
 @pytest.mark.parametrize("polygon", ["5,5 6,5 6,6", "-3,-3 -1,-3 -1,-1 -3,-1", "0.01,0.01 0.02,0.01 0.02,0.02"])
 @pytest.mark.parametrize("side", ["inside", "outside"])
-def test_polygon_wholly_outside_the_map_warns_and_writes_nothing(
+def test_polygon_wholly_outside_the_map_is_an_error_and_writes_nothing(
     tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str], polygon: str, side: str
 ) -> None:
-    # The last polygon is on the map but holds no cell centre (centres sit at 0.025 + k * 0.05).
+    # The last polygon is on the map but holds no cell centre (centres sit at 0.025 + k * 0.05):
+    # "too small" and "wholly outside" are told apart, both exit 2.
     before = snapshot(tmp_path)
     rc, _, err = run(apply_args(prior_yaml, tmp_path / "out.yaml", polygon, "--keep-off", side), capsys)
-    assert rc == 0
-    assert err.startswith("warning: ")
-    assert len(err.strip().splitlines()) == 1
+    assert rc == 2
+    assert_one_line_error(err, "--polygon")
     assert "lab.yaml" in err
+    assert ("no cell centre" in err) == polygon.startswith("0.01"), err
+    assert ("wholly outside" in err) != polygon.startswith("0.01"), err
     assert snapshot(tmp_path) == before
 
 
@@ -386,8 +408,8 @@ def test_outside_polygon_on_an_existing_posterior_changes_nothing(
 ) -> None:
     before = snapshot(taught.parent)
     rc, _, err = run(apply_args(prior_yaml, taught, "5,5 6,5 6,6", "--keep-off", "inside"), capsys)
-    assert rc == 0
-    assert err.startswith("warning: ")
+    assert rc == 2
+    assert_one_line_error(err, "wholly outside")
     assert snapshot(taught.parent) == before
 
 

@@ -220,7 +220,7 @@ def mutate(doc: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
     [
         ("format", "something-else", "'format'"),
         ("format", ..., "'format'"),
-        ("version", 2, "'version'"),
+        ("version", 3, "'version'"),
         ("version", "1", "'version'"),
         ("prior", ..., "'prior'"),
         ("prior", "", "'prior'"),

@@ -58,7 +58,7 @@ def test_simulate_writes_maps_registry_mask_json_and_picture(
     assert len(registry.borders) == 1 and registry.borders[0].side.value == "outside"
     # The registry rebuilds the posterior from the prior it names.
     assert registry.posterior(load_map(registry.prior)) == posterior
-    mask = load_map(out / "keepout_mask.yaml")
+    mask = load_map(out / "posterior_keepout.yaml")
     assert mask.shape == prior.shape and set(mask.data.ravel().tolist()) <= {0, 100}
     assert (out / "result.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -93,7 +93,8 @@ def test_demo_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixture[st
         "posterior.yaml",
         "posterior.pgm",
         "posterior.borders.json",
-        "keepout_mask.yaml",
+        "posterior_keepout.yaml",
+        "posterior_keepout_params.yaml",
         "result.json",
         "result.png",
         "teaching.gif",

@@ -16,9 +16,7 @@ import numpy as np
 from ..core.border import Border, KeepOffSide
 from ..core.fusion import border_cells
 from ..core.grid import OccupancyGrid
-from ..errors import BorderError, ConfigError, RegistryError
-from ..io.outputs import check_outputs
-from ..io.registry import Registry, load_registry, registry_path_for, same_file, save_registry
+from ..errors import BorderError, ConfigError
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -42,26 +40,38 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("-o", "--out", type=Path, required=True, metavar="OUT.yaml", help="posterior map to write")
     p.add_argument("--value", type=int, default=100, help="occupancy written into kept-off cells (1..100)")
-    p.add_argument("--nav2-mask", type=Path, metavar="MASK.yaml", help="also write a Nav2 keepout mask")
+    p.add_argument(
+        "--nav2-mask",
+        type=Path,
+        metavar="MASK.yaml",
+        help="where the Nav2 keepout mask goes (default OUT_keepout.yaml; its filter parameters "
+        "go beside it as MASK_params.yaml); recorded in the registry",
+    )
     p.set_defaults(func=cmd_apply)
 
-    b = sub.add_parser("borders", help="list, remove or undo the borders taught into a posterior map")
+    b = sub.add_parser("borders", help="list, remove, undo, enable or disable the borders of a posterior map")
     bsub = b.add_subparsers(dest="action", metavar="ACTION")
     bsub.required = True
     for name, helptext in (
         ("list", "list the borders of a posterior map"),
-        ("undo", "remove the last border and rebuild the posterior"),
-        ("rebuild", "rebuild the posterior from the prior and the registry"),
-        ("remove", "remove a border by id and rebuild the posterior"),
+        ("undo", "remove the last border and rewrite the posterior and its masks"),
+        ("rebuild", "rewrite the posterior and its masks from the prior and the registry"),
+        ("remove", "remove a border by id and rewrite the posterior and its masks"),
+        ("enable", "enable a disabled border again"),
+        ("disable", "keep a border in the registry but stop it keeping anything off"),
+        ("label", "give a border a label"),
+        ("reanchor", "move every border onto a new prior map of the same place (after re-mapping)"),
     ):
         q = bsub.add_parser(name, help=helptext, description=helptext)
-        if name == "remove":
+        if name in ("remove", "enable", "disable", "label"):
             q.add_argument("id", help="border id, as shown by `vborders borders list`")
+        if name == "label":
+            q.add_argument("text", help="the new label")
+        if name == "reanchor":
+            q.add_argument("--prior", type=Path, required=True, metavar="NEW_PRIOR.yaml", help="the new prior map")
         q.add_argument("--map", type=Path, required=True, metavar="OUT.yaml", help="the posterior map")
         if name == "list":
             q.add_argument("--json", action="store_true", help="print JSON")
-        else:
-            q.add_argument("--nav2-mask", type=Path, metavar="MASK.yaml", help="also rewrite a Nav2 keepout mask")
         q.set_defaults(func=cmd_borders)
 
     i = sub.add_parser("info", help="print a map's size, resolution, origin and cell counts")
@@ -90,62 +100,14 @@ def parse_polygon(text: str, arg: str = "--polygon") -> np.ndarray:
     return np.array(points, dtype=np.float64)
 
 
-def _load_prior_and_registry(out: Path, prior_path: Path | None) -> tuple[Registry, Path]:
-    reg_path = registry_path_for(out)
-    if reg_path.exists():
-        registry = load_registry(reg_path)
-        if prior_path is not None and not same_file(registry.prior, prior_path):
-            raise RegistryError(
-                f"{reg_path}: belongs to prior {registry.prior}, not {prior_path}; choose another --out"
-            )
-        return registry, reg_path
-    if prior_path is None:
-        raise RegistryError(f"{reg_path}: no registry beside {out} (was it written by `vborders apply`?)")
-    return Registry(prior=prior_path), reg_path
-
-
-def posterior_mode(registry: Registry) -> Any:
-    """The prior's map mode, unless a border value would not survive it: a trinary image only has
-    occupied (>= 65) and free, so lower values are saved in scale mode instead of being lost."""
-    from ..io.mapfile import MapMode, read_map_yaml
-
-    mode = read_map_yaml(registry.prior).mode
-    if mode is MapMode.TRINARY and any(b.value < 65 for b in registry.borders):
-        return MapMode.SCALE
-    return mode
-
-
-def write_posterior(
-    registry: Registry, prior: OccupancyGrid, out: Path, reg_path: Path, nav2_mask: Path | None
-) -> OccupancyGrid:
-    """Rebuild and write the mask and the posterior, then the registry: the registry is written
-    last, so that a failure leaves the previous, consistent registry in place (the posterior can
-    always be rebuilt from it)."""
-    from ..io.mapfile import save_map
-
-    check_outputs(registry.prior, {"argument --out": out, "argument --nav2-mask": nav2_mask})
-    posterior = registry.posterior(prior)
-    if nav2_mask is not None:
-        from ..io.nav2 import export_keepout_mask
-
-        export_keepout_mask(prior, registry.borders, nav2_mask)
-    save_map(posterior, out, mode=posterior_mode(registry))
-    save_registry(registry, reg_path)
-    return posterior
-
-
 def cmd_apply(args: argparse.Namespace) -> int:
-    from ..io.mapfile import load_map
+    from ..io.workspace import Workspace
 
     out: Path = args.out
-    if same_file(out, args.prior):
-        raise ConfigError(f"argument --out: {out} is the prior map; the prior is never overwritten")
     if not 1 <= args.value <= 100:
         raise ConfigError(f"argument --value: expected an occupancy in 1..100, got {args.value}")
     polygon = parse_polygon(args.polygon)
-    prior = load_map(args.prior)
-    check_outputs(args.prior, {"argument --out": out, "argument --nav2-mask": args.nav2_mask})
-    registry, reg_path = _load_prior_and_registry(out, args.prior)
+    ws = Workspace.open(args.prior, out, keepout=args.nav2_mask, keepout_arg="argument --nav2-mask" if args.nav2_mask else "")
     source = "cli"
     try:
         if args.seed is not None:
@@ -155,57 +117,87 @@ def cmd_apply(args: argparse.Namespace) -> int:
     except BorderError as exc:
         raise BorderError(f"argument --polygon: {exc}") from None
     border = border.replace(created=time.time())
-    if border_cells(prior, border) == 0:
-        print(
-            f"warning: the polygon lies wholly outside {args.prior} (no cell centre inside it); "
-            "nothing written",
-            file=sys.stderr,
-        )
-        return 0
-    registry = registry.add(border)
-    write_posterior(registry, prior, out, reg_path, args.nav2_mask)
-    added = registry.borders[-1]
+    check_on_map(ws.prior, border, str(args.prior))
+    added = ws.add(border)
+    assert isinstance(added, Border)
+    paths = ws.paths
+    assert paths is not None
+    n = len(ws.borders)
     print(
         f"border {added.id}: keep off the {added.side.value}, {added.length:.2f} m, "
-        f"{added.area:.2f} m² -> {out} (registry {reg_path}, {len(registry.borders)} border(s))"
+        f"{added.area:.2f} m² -> {out} (registry {paths.registry}, {n} border(s))"
     )
-    if args.nav2_mask is not None:
-        print(f"nav2 keepout mask -> {args.nav2_mask}")
+    print(f"nav2 keepout mask -> {paths.keepout} (filter parameters {paths.keepout_params})")
     return 0
 
 
-def cmd_borders(args: argparse.Namespace) -> int:
-    from ..io.mapfile import load_map
-    from ..io.registry import borders_summary
+def check_on_map(grid: OccupancyGrid, border: Border, where: str) -> None:
+    """Refuse a border that would change nothing: wholly off the map, or smaller than a cell."""
+    if border_cells(grid, border) > 0:
+        return
+    lo, hi = border.polygon.min(axis=0), border.polygon.max(axis=0)
+    extent_lo, extent_hi = _map_extent(grid)
+    if np.any(hi < extent_lo) or np.any(lo > extent_hi):
+        raise BorderError(f"argument --polygon: the polygon lies wholly outside {where}; nothing written")
+    raise BorderError(
+        f"argument --polygon: the polygon covers no cell centre of {where} (smaller than a "
+        f"{grid.resolution:g} m cell, or between cell centres); nothing written"
+    )
 
-    registry, reg_path = _load_prior_and_registry(args.map, None)
+
+def _map_extent(grid: OccupancyGrid) -> tuple[np.ndarray, np.ndarray]:
+    """The map-frame bounding box of the grid (its origin may be rotated)."""
+    w, h = grid.width * grid.resolution, grid.height * grid.resolution
+    corners = grid.origin.transform_points(np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]))
+    return corners.min(axis=0), corners.max(axis=0)
+
+
+def cmd_borders(args: argparse.Namespace) -> int:
+    from ..io.registry import borders_summary
+    from ..io.workspace import Workspace
+
+    ws = Workspace.open(args.map, None, arg="argument --map")
+    for note in ws.notes:
+        print(f"note: {note}", file=sys.stderr)
     if args.action == "list":
-        rows = borders_summary(registry.borders)
+        for problem in ws.problems:
+            print(f"warning: {problem}", file=sys.stderr)
+        rows = borders_summary(ws.borders)
+        prior = ws.registry.prior
         if args.json:
-            print(json.dumps({"prior": str(registry.prior), "borders": rows}, indent=1))
+            print(json.dumps({"prior": str(prior), "revision": ws.revision, "borders": rows}, indent=1))
         elif not rows:
-            print(f"{args.map}: no borders (prior {registry.prior})")
+            print(f"{args.map}: no borders (prior {prior})")
         else:
-            print(f"{args.map}: {len(rows)} border(s) on prior {registry.prior}")
+            print(f"{args.map}: {len(rows)} border(s) on prior {prior}")
             for r in rows:
+                state = "" if r["enabled"] else "  (disabled)"
+                label = f"  {r['label']!r}" if r["label"] else ""
                 print(
-                    f"  {r['id']:>5}  keep off {r['side']:<7} value {r['value']:>3}  "
+                    f"  {r['id']:>5}  {r['kind']:<8} keep off {r['side']:<7} value {r['value']:>3}  "
                     f"{r['vertices']:>5} vertices  {r['length_m']:8.2f} m  {r['area_m2']:8.2f} m²  "
-                    f"{r['source']}  {r['created_utc']}"
+                    f"{r['source']}  {r['created_utc']}{label}{state}"
                 )
         return 0
     if args.action == "remove":
-        registry = registry.remove(args.id)
+        ws.remove(args.id)
         what = f"removed {args.id}"
     elif args.action == "undo":
-        last = registry.borders[-1].id if registry.borders else None
-        registry = registry.undo()
-        what = f"undid {last}"
+        what = f"undid {ws.undo().id}"
+    elif args.action in ("enable", "disable"):
+        ws.set_enabled(args.id, args.action == "enable")
+        what = f"{args.action}d {args.id}"
+    elif args.action == "label":
+        ws.relabel(args.id, args.text)
+        what = f"labelled {args.id} {args.text!r}"
+    elif args.action == "reanchor":
+        ws.reanchor(args.prior)
+        what = f"re-anchored onto {args.prior}"
     else:
-        what = "rebuilt"
-    prior = load_map(registry.prior)
-    write_posterior(registry, prior, args.map, reg_path, args.nav2_mask)
-    print(f"{what}: {len(registry.borders)} border(s) left -> {args.map}")
+        problems = len(ws.problems)
+        ws.rebuild()
+        what = f"rebuilt ({problems} output(s) did not match the registry)" if problems else "rebuilt"
+    print(f"{what}: {len(ws.borders)} border(s) -> {args.map}")
     return 0
 
 

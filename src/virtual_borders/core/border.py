@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,6 +42,12 @@ class Border:
     created: float = 0.0
     source: str = ""
     meta: dict[str, Any] = field(default_factory=dict)
+    # A disabled border stays in the registry but keeps nothing off (fusion skips it).
+    enabled: bool = True
+    label: str = ""
+
+    # The registry's name of this border kind (see core/kinds.py).
+    kind: ClassVar[str] = "polygon"
 
     def __post_init__(self) -> None:
         try:
@@ -64,6 +70,10 @@ class Border:
             raise BorderError(f"border {self.id or '?'} polygon: expected a non-zero area, got {area:.3g} m²")
         if not (isinstance(self.value, (int, np.integer)) and 1 <= int(self.value) <= 100):
             raise BorderError(f"border {self.id or '?'} value: expected an integer in 1..100, got {self.value!r}")
+        if not isinstance(self.enabled, bool):
+            raise BorderError(f"border {self.id or '?'} enabled: expected true or false, got {self.enabled!r}")
+        if not isinstance(self.label, str):
+            raise BorderError(f"border {self.id or '?'} label: expected a string, got {self.label!r}")
         poly.flags.writeable = False
         seed.flags.writeable = False
         object.__setattr__(self, "polygon", poly)
@@ -96,6 +106,8 @@ class Border:
             "created": self.created,
             "source": self.source,
             "meta": dict(self.meta),
+            "enabled": self.enabled,
+            "label": self.label,
         }
         fields.update(changes)
         return Border(**fields)

@@ -18,6 +18,9 @@ from .geometry import FloatArray, Pose2D, as_points
 UNKNOWN = -1
 FREE = 0
 OCCUPIED = 100
+# A cell at or above this value counts as an obstacle (nav2_map_server's default occupied_thresh
+# 0.65 on the 0..100 scale): the one home of the threshold for collision, metrics and map saving.
+OCCUPIED_THRESHOLD = 65
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,10 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .geometry import as_points, point_segment_distances, resample_polyline
-from .grid import OccupancyGrid
-
-# nav2's default occupied threshold (0.65) as an OccupancyGrid value.
-OCCUPIED_THRESHOLD = 65
+from .grid import OCCUPIED_THRESHOLD, OccupancyGrid
 
 
 def _check_same(a: OccupancyGrid, b: OccupancyGrid) -> None:

@@ -342,8 +342,38 @@ def save_map(
     free_thresh: float = DEFAULT_FREE_THRESH,
     image_format: str | None = None,
 ) -> Path:
-    """Write ``grid`` as a map_server map: ``<stem>.<image_format>`` beside ``yaml_path``, then the
-    YAML naming it relatively. Returns the YAML path.
+    """Write ``grid`` as a map_server map (``encode_map`` says how); both files are written
+    atomically, image first. Returns the YAML path."""
+    (image_file, image_bytes), (yaml_file, text) = encode_map(
+        grid, yaml_path, mode, occupied_thresh, free_thresh, image_format
+    )
+    where = str(yaml_file)
+    existed = image_file.exists()
+    try:
+        atomic_write_bytes(image_file, image_bytes)
+    except OSError as exc:
+        raise MapFileError(f"{image_file}: expected a writable image path, got {exc}") from None
+    try:
+        atomic_write_text(yaml_file, text.decode("utf-8"))
+    except OSError as exc:
+        if not existed:
+            # A fresh image without its YAML is debris; an overwritten one cannot be restored.
+            with contextlib.suppress(OSError):
+                image_file.unlink()
+        raise MapFileError(f"{where}: expected a writable YAML path, got {exc}") from None
+    return yaml_file
+
+
+def encode_map(
+    grid: OccupancyGrid,
+    yaml_path: PathLike,
+    mode: MapMode | str = MapMode.TRINARY,
+    occupied_thresh: float = DEFAULT_OCCUPIED_THRESH,
+    free_thresh: float = DEFAULT_FREE_THRESH,
+    image_format: str | None = None,
+) -> tuple[tuple[Path, bytes], tuple[Path, bytes]]:
+    """Encode ``grid`` as a map_server map: ``<stem>.<image_format>`` beside ``yaml_path``, and the
+    YAML naming it relatively.
 
     ``image_format`` is pgm, png or bmp; None picks map_saver's default (png for scale, pgm
     otherwise). Cell values map to grey levels as map_saver does:
@@ -357,8 +387,8 @@ def save_map(
 
     Save-then-load gives the same cells for every value the mode represents (trinary -1/0/100,
     scale and raw -1..100), and the same resolution and origin (floats are written exactly, not
-    map_saver's 3 significant digits). Everything is checked before the first byte is written;
-    both files are written atomically, image first.
+    map_saver's 3 significant digits). Returns ((image path, bytes), (YAML path, bytes)) without
+    writing anything, so a caller can write a whole bundle as one transaction.
     """
     yaml_file = Path(yaml_path).expanduser()
     where = str(yaml_file)
@@ -414,21 +444,7 @@ def save_map(
     if not ok:
         raise MapFileError(f"{image_file}: expected OpenCV to encode a {fmt} image, got a failure")
     text = _map_yaml_text(image_file.name, map_mode, grid, yaml_occ, yaml_free)
-
-    existed = image_file.exists()
-    try:
-        atomic_write_bytes(image_file, encoded.tobytes())
-    except OSError as exc:
-        raise MapFileError(f"{image_file}: expected a writable image path, got {exc}") from None
-    try:
-        atomic_write_text(yaml_file, text)
-    except OSError as exc:
-        if not existed:
-            # A fresh image without its YAML is debris; an overwritten one cannot be restored.
-            with contextlib.suppress(OSError):
-                image_file.unlink()
-        raise MapFileError(f"{where}: expected a writable YAML path, got {exc}") from None
-    return yaml_file
+    return (image_file, encoded.tobytes()), (yaml_file, text.encode("utf-8"))
 
 
 def _cell_values_by_byte() -> NDArray[np.int64]:

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.border import Border
 from ..core.fusion import virtual_mask
 from ..core.grid import FREE, OCCUPIED, OccupancyGrid
+from ..core.kinds import TaughtBorder
 from ..errors import ConfigError
 from .atomic import atomic_write_text
 from .mapfile import MapMode, PathLike, save_map
@@ -35,8 +35,15 @@ _TOPIC = re.compile(r"(?:/|~/)?[A-Za-z_][A-Za-z0-9_]*(?:/[A-Za-z_][A-Za-z0-9_]*)
 _FRAME = re.compile(r"[^/\s]\S*")
 
 
+def keepout_mask(like: OccupancyGrid, borders: Sequence[TaughtBorder]) -> OccupancyGrid:
+    """The keepout mask grid of the borders: 100 on every kept-off cell, 0 elsewhere (the prior's
+    unknown cells included: the filter only raises costs, so 0 adds nothing)."""
+    kept_off = virtual_mask(like, borders)
+    return like.with_data(np.where(kept_off, np.int8(OCCUPIED), np.int8(FREE)))
+
+
 def export_keepout_mask(
-    like: OccupancyGrid, borders: Sequence[Border], yaml_path: PathLike
+    like: OccupancyGrid, borders: Sequence[TaughtBorder], yaml_path: PathLike
 ) -> Path:
     """Write a keepout mask with ``like``'s geometry: 100 on every cell the borders keep off,
     0 elsewhere (unknown cells of ``like`` included). Returns the mask YAML path.
@@ -44,9 +51,7 @@ def export_keepout_mask(
     The mask is saved in trinary mode: pixels 0 (keep off) and 254 (free) with thresholds
     0.65 / 0.196, which every nav2_map_server version loads to exactly 100 and 0.
     """
-    kept_off = virtual_mask(like, borders)
-    mask = np.where(kept_off, np.int8(OCCUPIED), np.int8(FREE))
-    return save_map(like.with_data(mask), yaml_path, mode=MapMode.TRINARY)
+    return save_map(keepout_mask(like, borders), yaml_path, mode=MapMode.TRINARY)
 
 
 def keepout_filter_params(

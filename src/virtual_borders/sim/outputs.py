@@ -1,4 +1,4 @@
-"""Writing a trial's files: maps, border registry, Nav2 keepout mask, result.json, pictures.
+"""Writing a trial's files: the taught-map bundle (through the workspace), result.json, pictures.
 
 Layout of the output folder::
 
@@ -6,8 +6,8 @@ Layout of the output folder::
                                         prior is referred to where it lies, never rewritten)
     posterior.yaml / posterior.pgm      the prior with the learned border merged in
     posterior.borders.json              the border registry (rebuilds the posterior from the prior)
-    keepout_mask.yaml / .pgm            the learned border as a Nav2 keepout filter mask
-    keepout_params.yaml                 the Nav2 filter servers' parameters for that mask
+    posterior_keepout.yaml / .pgm       the learned border as a Nav2 keepout filter mask
+    posterior_keepout_params.yaml       the Nav2 filter servers' parameters for that mask
     result.json                         metrics, events, the learned border, the scenario echo
     result.png                          the picture
     teaching.gif                        the animation (when asked for and frames were kept)
@@ -18,11 +18,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..core.border import Border
 from ..io.atomic import atomic_write_text, ensure_dir
-from ..io.mapfile import save_map
-from ..io.nav2 import export_keepout_mask, write_keepout_filter_params
-from ..io.registry import Registry, registry_path_for, save_registry
+from ..io.workspace import Workspace
 from .runner import TrialResult
 
 
@@ -42,21 +39,24 @@ def write_trial(
     ensure_dir(out)
     files: dict[str, Path] = {}
     scenario = result.scenario
+    posterior = out / "posterior.yaml"
     if scenario.map_path is None:
-        prior_path = save_map(result.prior, out / "prior.yaml")
-        files["prior"] = prior_path
+        ws = Workspace.in_memory(result.prior, posterior, prior_copy=out / "prior.yaml")
+        files["prior"] = out / "prior.yaml"
     else:
-        prior_path = scenario.map_path
-    files["posterior"] = save_map(result.posterior, out / "posterior.yaml")
-    borders: list[Border] = []
-    registry = Registry(prior=Path(prior_path), extra={"taught_by": "vborders simulate", "scenario": scenario.name})
+        ws = Workspace.in_memory(result.prior, posterior, prior_path=Path(scenario.map_path), arg="argument --out")
+    ws.annotate(taught_by="vborders simulate", scenario=scenario.name)
     if result.border is not None:
-        learned = result.border.replace(created=float(created), source="simulation")
-        registry = registry.add(learned)
-        borders = list(registry.borders)
-    files["registry"] = save_registry(registry, registry_path_for(files["posterior"]))
-    files["keepout_mask"] = export_keepout_mask(result.prior, borders, out / "keepout_mask.yaml")
-    files["keepout_params"] = write_keepout_filter_params(out / "keepout_params.yaml", files["keepout_mask"].resolve())
+        ws.add(result.border.replace(created=float(created), source="simulation"))
+    ws.save()
+    paths = ws.paths
+    assert paths is not None
+    files.update(
+        posterior=paths.posterior,
+        registry=paths.registry,
+        keepout_mask=paths.keepout,
+        keepout_params=paths.keepout_params,
+    )
     files["result"] = out / "result.json"
     atomic_write_text(files["result"], json.dumps(result.to_json(), indent=1) + "\n")
     if pictures:

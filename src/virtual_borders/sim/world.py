@@ -11,11 +11,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.geometry import FloatArray
-from ..core.grid import OccupancyGrid
+from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
 from .lab import build_lab
 
 # Cells at or above this are obstacles (nav2's default occupied threshold, 0.65).
-OBSTACLE_THRESHOLD = 65
+OBSTACLE_THRESHOLD = OCCUPIED_THRESHOLD
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,117 @@
+"""Border kinds: the one place that knows which kinds of border exist.
+
+A kind is a model class (a frozen dataclass with ``kind``, ``id``, ``value``, ``enabled`` …) plus a
+``KindSpec`` that tells fusion which cells it keeps off, tells the registry how to write and read
+it, and gives front ends layer-neutral drawing primitives. Fusion, the registry, the Nav2 export,
+the ROS markers and the web page dispatch through ``spec_of``; a new kind is one module here
+(its model and spec) plus its tests, and one line in ``_KINDS``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...errors import BorderError
+from ..geometry import FloatArray
+from ..grid import OccupancyGrid
+
+
+@runtime_checkable
+class TaughtBorder(Protocol):
+    """What every border kind has in common (the registry's and the workspace's view of it)."""
+
+    kind: ClassVar[str]
+
+    @property
+    def id(self) -> str: ...
+    @property
+    def value(self) -> int: ...
+    @property
+    def created(self) -> float: ...
+    @property
+    def source(self) -> str: ...
+    @property
+    def meta(self) -> dict[str, Any]: ...
+    @property
+    def enabled(self) -> bool: ...
+    @property
+    def label(self) -> str: ...
+
+    def replace(self, **changes: Any) -> Any:
+        """A copy with some fields changed (same kind)."""
+        ...
+
+
+@dataclass(frozen=True, eq=False)
+class Drawing:
+    """How to draw a border, in map-frame metres, without importing its kind.
+
+    ``outlines``: polylines (N, 2) with a flag, True when closed. ``fills``: closed rings (N, 2)
+    whose even-odd interior is the kept-off area (empty when the kept-off area is "everything
+    outside", see ``keep_off``). ``keep_off``: "inside", "outside" or "line"; ``seed``: the
+    keep-off point when the kind has one. ``width``: the line width of a wall (m), else 0."""
+
+    outlines: tuple[tuple[FloatArray, bool], ...]
+    fills: tuple[FloatArray, ...]
+    keep_off: str
+    seed: FloatArray | None = None
+    width: float = 0.0
+
+
+class KindSpec(Protocol):
+    """The operations every kind provides."""
+
+    name: str
+    # False for kinds that only feed another mask (e.g. speed zones): fusion leaves the
+    # occupancy posterior and the keepout mask unchanged for them.
+    affects_occupancy: bool
+
+    def raise_into(self, out: NDArray[np.int8], grid: OccupancyGrid, border: Any, value: np.int8) -> None:
+        """out = max(out, value) on the cells ``border`` keeps off, in place (``out`` has the grid's shape)."""
+        ...
+
+    def cell_count(self, grid: OccupancyGrid, border: Any) -> int:
+        """Cells of ``grid`` the border's own geometry covers (0: wholly off the map)."""
+        ...
+
+    def drawing(self, border: Any) -> Drawing: ...
+
+    def to_json(self, border: Any) -> dict[str, Any]:
+        """The kind-specific keys of a registry entry (the common ones are written by the registry)."""
+        ...
+
+    def from_json(self, item: dict[str, Any], common: dict[str, Any]) -> Any:
+        """Build the border from its registry entry; ``common`` holds the validated common fields
+        (id, value, created, source, meta, enabled, label). Raises BorderError or ValueError."""
+        ...
+
+    def summary(self, border: Any) -> dict[str, Any]:
+        """Listing columns: side, vertices, length_m, area_m2."""
+        ...
+
+
+def _kinds() -> dict[str, KindSpec]:
+    from .polygon import POLYGON
+
+    return {POLYGON.name: POLYGON}
+
+
+def kind_names() -> tuple[str, ...]:
+    return tuple(_kinds())
+
+
+def spec(name: str) -> KindSpec:
+    """The spec of the kind called ``name``; BorderError listing the known kinds otherwise."""
+    kinds = _kinds()
+    try:
+        return kinds[name]
+    except (KeyError, TypeError):
+        raise BorderError(f"border kind: expected one of {', '.join(kinds)}, got {name!r}") from None
+
+
+def spec_of(border: TaughtBorder) -> KindSpec:
+    return spec(border.kind)
