@@ -260,6 +260,14 @@ def test_teach_undo_cancel_through_ros(
         wait_until("the first teaching to end", lambda: bool(watcher.outcomes), TEACHING_S, procs)
         assert watcher.outcomes[0].startswith("done b1"), watcher.outcomes
         wait_until("the posterior with the border", lambda: len(watcher.posteriors) >= 2, SHORT_S, procs)
+        # The mask is published right after the posterior; its message may arrive a little later.
+        wait_until(
+            "the mask with the border",
+            lambda: "/virtual_borders/keepout_mask" in watcher.grids
+            and bool((watcher.grids["/virtual_borders/keepout_mask"].data == 100).any()),
+            SHORT_S,
+            procs,
+        )
         with watcher.lock:
             prior = watcher.grids["/map"]
             truth = watcher.grids["/virtual_borders_sim/ground_truth"]

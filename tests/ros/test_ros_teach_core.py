@@ -273,7 +273,8 @@ def test_save_writes_posterior_registry_mask_and_prior(tmp_path: Path) -> None:
     out = tmp_path / "out"
     names = sorted(p.name for p in written)
     assert names == [
-        "taught.borders.json", "taught.yaml", "taught_keepout.yaml", "taught_keepout_params.yaml", "taught_prior.yaml",
+        "taught.borders.json", "taught.pgm", "taught.yaml", "taught_keepout.pgm", "taught_keepout.yaml",
+        "taught_keepout_params.yaml", "taught_prior.pgm", "taught_prior.yaml",
     ]
     assert str(out / "taught_keepout.yaml") in (out / "taught_keepout_params.yaml").read_text()
     assert load_map(out / "taught.yaml") == core.posterior
@@ -295,7 +296,7 @@ def test_save_needs_output_yaml() -> None:
 def test_auto_save_and_resume(tmp_path: Path) -> None:
     core, teacher = ready_core(tmp_path, auto_save=True)
     done = teach_square(core, teacher, 0.0)[-1]
-    assert len(done.saved) == 5 and done.save_error == ""
+    assert len(done.saved) == 8 and done.save_error == ""
     again, _ = ready_core(tmp_path, resume=True)
     assert again.registry is not None and again.registry.ids() == ["b1"]
     assert again.posterior == core.posterior

@@ -1,8 +1,9 @@
-"""The ROS-free core of ``vborders ros teach``: parameters, and the node's logic around a
-TeachingSession (prior map, registry, iterative teaching, undo, save, what to publish when).
+"""The parameters of ``vborders ros teach`` and ``TeachCore``, the teaching service configured
+from them.
 
 ``node.py`` wraps this in rospy: it converts messages, looks up tf, owns the publishers and calls
-into ``TeachCore`` under one lock. Keeping the logic here lets it be tested without ROS.
+into ``TeachCore`` under one lock. All teaching logic (session, registry, undo, save) is in
+``app/service.py``; this module only maps ROS parameters onto it.
 """
 
 from __future__ import annotations
@@ -12,34 +13,26 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-import numpy as np
-
-from ..core.camera import CameraIntrinsics, CameraMount
-from ..core.fusion import virtual_mask
-from ..core.geometry import Pose2D
-from ..core.grid import OccupancyGrid
-from ..errors import ConfigError, RegistryError, TeachingError, VirtualBordersError
-from ..io.registry import Registry, load_registry, registry_path_for, same_file
+from ..app.service import (
+    ACTIVE,
+    FrameResult,
+    InterfaceFactory,
+    ServiceConfig,
+    ServiceResult,
+    TeachingService,
+    marker_interface_factory,
+)
+from ..core.camera import CameraMount
+from ..errors import ConfigError
+from ..io.registry import Registry, same_file
 from ..teaching.config import BorderSource, KeepOffMethod, TeachingConfig
-from ..teaching.controller import STOP, VelocityCommand
-from ..teaching.events import Event, EventKind, Outcome, OutcomeKind, TeachingState
-from ..teaching.session import TeachingSession
-from .convert import MarkerSpec, border_marker_specs, keepout_mask
+from .convert import MarkerSpec, border_marker_specs
 
-if TYPE_CHECKING:
-    from ..interfaces.base import HumanRobotInterface
+__all__ = ["ACTIVE", "NODE_NAME", "FrameResult", "ServiceResult", "TeachCore", "TeachParams", "teach_params"]
 
 NODE_NAME = "virtual_borders"
-ACTIVE = frozenset({TeachingState.START, TeachingState.RECORD, TeachingState.KEEP_OFF})
-# While recording, the border being drawn in RViz is refreshed this often (s of ROS time).
-_MARKER_REFRESH_S = 0.5
-
-InterfaceFactory = Callable[[CameraIntrinsics, CameraMount], "HumanRobotInterface"]
-
-# A frame older than the last one by more than this is a jump of ROS time, not jitter (s).
-TIME_JUMP_BACK_S = 1.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -261,338 +254,32 @@ def param_table_markdown() -> str:
 
 
 # ---------------------------------------------------------------------------------------------
-# The node's logic
+# The node's logic lives in the teaching service; this adds only what is ROS-specific.
 
 
-@dataclass(frozen=True)
-class FrameResult:
-    """What one processed frame asks the node to publish.
-
-    ``command``: the Twist to send, or None to send nothing (idle and already stopped, so a
-    navigation stack sharing cmd_vel is not overridden). ``outcome``: a teaching that ended in
-    this frame. ``map_changed``: publish the posterior and the mask again."""
-
-    command: VelocityCommand | None
-    state: TeachingState
-    events: tuple[Event, ...] = ()
-    outcome: Outcome | None = None
-    map_changed: bool = False
-    markers_changed: bool = False
-    state_changed: bool = False
-    saved: tuple[Path, ...] = ()
-    save_error: str = ""
-
-
-@dataclass(frozen=True)
-class ServiceResult:
-    """A std_srvs/Trigger answer and what the node must republish."""
-
-    success: bool
-    message: str
-    command: VelocityCommand | None = None
-    map_changed: bool = False
-    markers_changed: bool = False
-    state_changed: bool = False
-    outcome: Outcome | None = None
-
-
-class TeachCore:
-    """The teaching node without ROS. Not thread-safe: the node calls it under one lock.
-
-    Life cycle: it waits for the prior map, the camera intrinsics and the camera mount (any
-    order); then each camera frame is one ``TeachingSession.step``. A DONE teaching adds its
-    border to the registry, the posterior (prior + all borders) becomes the next teaching's prior
-    and the session resets. Cancelled and failed teachings leave the map as it was.
-    """
+class TeachCore(TeachingService):
+    """The teaching service configured from the node's parameters, plus the RViz markers."""
 
     def __init__(self, params: TeachParams, interface_factory: InterfaceFactory | None = None) -> None:
         self.params = params
-        self._factory = interface_factory or self._marker_interface
-        self.intrinsics: CameraIntrinsics | None = None
-        self.mount: CameraMount | None = None if params.camera_frame else params.mount
-        self.base_prior: OccupancyGrid | None = None
-        self._prior_path: Path | None = None
-        self.registry: Registry | None = None
-        self.posterior: OccupancyGrid | None = None
-        self.session: TeachingSession | None = None
-        self._handled: Outcome | None = None
-        self._last_t: float | None = None
-        self._last_pose: Pose2D | None = None
-        self._moving = False  # the last command sent was not zero
-        self._state_sent: TeachingState | None = None
-        self._markers_t: float | None = None
-        self._resumed = False
-
-    # ------------------------------------------------------------- inputs
-
-    def _marker_interface(self, intrinsics: CameraIntrinsics, mount: CameraMount) -> HumanRobotInterface:
-        from ..interfaces.markers import MarkerInterface
-
-        return MarkerInterface(intrinsics, mount, self.params.marker)
-
-    def set_prior(self, grid: OccupancyGrid, path: Path | None = None) -> bool:
-        """A new prior map (from the map topic or the file). Returns True: the map changed.
-
-        Taught borders stay (they are in the map frame) and are merged into the new prior."""
-        old_path, self._prior_path = self._prior_path, path
-        if self.registry is None:
-            registry = Registry(prior=self._registry_prior_path())
-            if self.params.resume and not self._resumed:
-                try:
-                    registry = self._resume(registry)
-                except VirtualBordersError:
-                    # Never fall back to an empty registry: a later save would erase the borders.
-                    self._prior_path = old_path
-                    raise
-                self._resumed = True
-            self.registry = registry
-        self.base_prior = grid
-        self.posterior = self.registry.posterior(grid)
-        if self.session is not None and self.session.state not in ACTIVE:
-            self.session.reset(self.posterior)
-        self._maybe_start()
-        return True
-
-    def _resume(self, empty: Registry) -> Registry:
-        out = self.params.output_yaml
-        assert out is not None  # teach_params checks: resume needs output_yaml
-        path = registry_path_for(out)
-        if not path.exists():
-            return empty
-        loaded = load_registry(path)
-        return dataclasses.replace(empty, borders=loaded.borders, next_id=loaded.next_id)
-
-    def set_intrinsics(self, intrinsics: CameraIntrinsics) -> bool:
-        """The first camera_info's intrinsics; later ones are ignored (returns False)."""
-        if self.intrinsics is not None:
-            return False
-        self.intrinsics = intrinsics
-        self._maybe_start()
-        return True
-
-    def set_mount(self, mount: CameraMount) -> None:
-        """The camera mount read from tf (only used with ~camera_frame)."""
-        if self.mount is None:
-            self.mount = mount
-            self._maybe_start()
-
-    def waiting_for(self) -> list[str]:
-        """What the node still needs before it can teach (empty when ready)."""
-        missing = []
-        if self.base_prior is None:
-            missing.append("the prior map")
-        if self.intrinsics is None:
-            missing.append("camera_info")
-        if self.mount is None:
-            missing.append(f"tf {self.params.base_frame} -> {self.params.camera_frame}")
-        return missing
+        config = ServiceConfig(
+            teaching=params.teaching,
+            mount=None if params.camera_frame else params.mount,
+            output=params.output_yaml,
+            auto_save=params.auto_save,
+            resume=params.resume,
+            frame_id=params.map_frame,
+            output_arg="parameter ~output_yaml",
+        )
+        super().__init__(config, interface_factory or marker_interface_factory(params.marker))
 
     @property
-    def ready(self) -> bool:
-        return self.session is not None
+    def registry(self) -> Registry | None:
+        return self.workspace.registry if self.workspace is not None else None
 
-    @property
-    def state(self) -> TeachingState | None:
-        return self.session.state if self.session is not None else None
-
-    def _maybe_start(self) -> None:
-        if self.session is not None or self.waiting_for():
-            return
-        assert self.intrinsics is not None and self.mount is not None and self.posterior is not None
-        iface = self._factory(self.intrinsics, self.mount)
-        self.session = TeachingSession(iface, self.mount, self.params.teaching, prior=self.posterior)
-
-    def check_frame_size(self, width: int, height: int) -> str:
-        """Why a frame of this size cannot be used ("" when it can)."""
-        i = self.intrinsics
-        if i is not None and (width, height) != (i.width, i.height):
-            return f"image size: expected {i.width} x {i.height} (camera_info), got {width} x {height}"
-        return ""
-
-    # ------------------------------------------------------------- per frame
-
-    def on_frame(self, t: float, image: Any, pose: Pose2D | None) -> FrameResult:
-        """Step the session with one camera frame taken at ``t`` (s, ROS time) and the robot
-        pose at that time (None when tf is missing or stale: the session then stops the robot)."""
-        session = self.session
-        if session is None:
-            return FrameResult(None, TeachingState.IDLE)
-        if self._last_t is not None and t < self._last_t - TIME_JUMP_BACK_S:
-            # ROS time jumped back (a simulator reset, a looping bag): clamping would freeze the
-            # session's clock, so its timeouts would never fire; start the teaching afresh.
-            session.reset(self.posterior)
-            self._last_t = None
-        # Frames may arrive slightly out of order; the session needs a monotonic time.
-        t = t if self._last_t is None else max(t, self._last_t)
-        self._last_t = t
-        if pose is not None:
-            self._last_pose = pose
-        result = session.step(t, pose, image)
-        return self._after_step(t, result.command, result.events)
-
-    def stop_for_stale(self) -> VelocityCommand | None:
-        """Inputs went stale: a zero Twist to send (None when the robot is idle and stopped)."""
-        if self.session is None:
-            return None
-        if self.session.state in ACTIVE or self._moving:
-            self._moving = False
-            return STOP
-        return None
-
-    def shutdown_command(self) -> VelocityCommand | None:
-        """The zero Twist to send on shutdown when a teaching was under way or the robot moved."""
-        return self.stop_for_stale()
-
-    def _after_step(self, t: float, command: VelocityCommand, events: tuple[Event, ...]) -> FrameResult:
-        session = self.session
-        assert session is not None
-        outcome = session.outcome
-        new_outcome = outcome if outcome is not None and outcome is not self._handled else None
-        map_changed = False
-        saved: tuple[Path, ...] = ()
-        save_error = ""
-        if new_outcome is not None:
-            self._handled = new_outcome
-            if new_outcome.kind is OutcomeKind.DONE and new_outcome.border is not None:
-                self._add_border(new_outcome)
-                map_changed = True
-                if self.params.auto_save:
-                    try:
-                        saved = self.save()
-                    except VirtualBordersError as exc:
-                        save_error = str(exc)
-        state = session.state
-        send = self._command_to_send(command, state)
-        state_changed = state is not self._state_sent
-        self._state_sent = state
-        markers = map_changed or state_changed or (
-            state in (TeachingState.RECORD, TeachingState.KEEP_OFF)
-            and (self._markers_t is None or t - self._markers_t >= _MARKER_REFRESH_S)
-        )
-        if markers:
-            self._markers_t = t
-        return FrameResult(
-            send, state, events, new_outcome, map_changed, markers, state_changed, saved, save_error
-        )
-
-    def _command_to_send(self, command: VelocityCommand, state: TeachingState) -> VelocityCommand | None:
-        if state in ACTIVE or self._moving or not command.is_zero:
-            self._moving = not command.is_zero
-            return command
-        return None
-
-    def _add_border(self, outcome: Outcome) -> None:
-        assert self.registry is not None and self.base_prior is not None and outcome.border is not None
-        self.registry = self.registry.add(outcome.border)
-        self.posterior = self.registry.posterior(self.base_prior)
-        assert self.session is not None
-        self.session.reset(self.posterior)
-
-    # ------------------------------------------------------------- services
-
-    def cancel(self) -> ServiceResult:
-        """Abandon the teaching under way; the map stays as it was."""
-        session = self.session
-        if session is None:
-            return ServiceResult(False, "not ready: waiting for " + ", ".join(self.waiting_for()))
-        if session.state not in ACTIVE:
-            return ServiceResult(False, f"no teaching to cancel (state {session.state.value})")
-        t = self._last_t if self._last_t is not None else 0.0
-        session.inject(Event(EventKind.CANCEL, t, "service ~cancel"))
-        # Apply it now (no new observation), so the answer says what happened.
-        step = session.step(t, self._last_pose, None)
-        result = self._after_step(t, step.command, step.events)
-        cancelled = result.outcome is not None and result.outcome.kind is OutcomeKind.CANCELLED
-        if not cancelled:
-            return ServiceResult(False, f"cancel refused in state {session.state.value}", result.command,
-                                 result.map_changed, result.markers_changed, result.state_changed)
-        # Whatever the controller said, a cancelled teaching stops the robot.
-        command = STOP if (result.command is not None or self._moving) else None
-        self._moving = False
-        return ServiceResult(True, "teaching cancelled; the map is unchanged", command,
-                             False, True, result.state_changed, result.outcome)
-
-    def undo(self) -> ServiceResult:
-        """Remove the most recently taught border and rebuild the posterior."""
-        if self.session is None or self.registry is None or self.base_prior is None:
-            return ServiceResult(False, "not ready: waiting for " + ", ".join(self.waiting_for()))
-        if self.session.state in ACTIVE:
-            return ServiceResult(False, f"a teaching is under way (state {self.session.state.value}): cancel it first")
-        try:
-            last = self.registry.borders[-1].id if self.registry.borders else ""
-            self.registry = self.registry.undo()
-        except RegistryError as exc:
-            return ServiceResult(False, str(exc))
-        self.posterior = self.registry.posterior(self.base_prior)
-        self.session.reset(self.posterior)
-        self._handled = None
-        n = len(self.registry.borders)
-        msg = f"removed border {last}; {n} border{'s' if n != 1 else ''} left"
-        if self.params.auto_save:
-            try:
-                self.save()
-                msg += "; saved"
-            except VirtualBordersError as exc:
-                msg += f"; not saved: {exc}"
-        return ServiceResult(True, msg, None, True, True, False)
-
-    def save(self) -> tuple[Path, ...]:
-        """Write the posterior, its registry, the Nav2 keepout mask with its filter parameters and
-        (when the prior came from the map topic) the prior beside ``~output_yaml``. Returns the
-        files written."""
-        from ..io.mapfile import save_map
-        from ..io.nav2 import export_keepout_mask, write_keepout_filter_params
-        from ..io.registry import save_registry
-
-        out = self.params.output_yaml
-        if out is None:
-            raise ConfigError("~save: expected the parameter ~output_yaml to be set")
-        if self.registry is None or self.base_prior is None or self.posterior is None:
-            raise TeachingError("~save: nothing to save yet (no prior map)")
-        written: list[Path] = []
-        prior_path = self._registry_prior_path()
-        if self._prior_path is None:
-            # The prior came over the topic: keep a copy, so the registry can always be rebuilt.
-            written.append(save_map(self.base_prior, prior_path))
-        registry = dataclasses.replace(self.registry, prior=prior_path)
-        written.append(save_map(self.posterior, out))
-        written.append(save_registry(registry, registry_path_for(out)))
-        mask_path = out.with_name(out.stem + "_keepout.yaml")
-        written.append(export_keepout_mask(self.base_prior, registry.borders, mask_path))
-        params_path = out.with_name(out.stem + "_keepout_params.yaml")
-        written.append(write_keepout_filter_params(params_path, mask_path, frame_id=self.params.map_frame))
-        return tuple(written)
-
-    def _registry_prior_path(self) -> Path:
-        if self._prior_path is not None:
-            return self._prior_path
-        out = self.params.output_yaml or Path("virtual_borders.yaml")
-        return out.with_name(out.stem + "_prior.yaml")
-
-    # ------------------------------------------------------------- what to publish
-
-    def keepout(self) -> OccupancyGrid | None:
-        """The Nav2 keepout mask of the taught borders (100 kept off, 0 elsewhere)."""
-        if self.base_prior is None or self.registry is None:
-            return None
-        return keepout_mask(self.base_prior, virtual_mask(self.base_prior, self.registry.borders))
+    def waiting_for(self, mount_source: str = "") -> list[str]:
+        return super().waiting_for(f"tf {self.params.base_frame} -> {self.params.camera_frame}")
 
     def marker_specs(self) -> list[MarkerSpec]:
         """RViz markers: stored borders, the path being recorded and the keep-off point."""
-        borders = self.registry.borders if self.registry is not None else ()
-        session = self.session
-        recording = None
-        seed = None
-        if session is not None and session.state in (TeachingState.RECORD, TeachingState.KEEP_OFF):
-            recording = session.recorded_path
-        if session is not None and session.state is TeachingState.KEEP_OFF:
-            obs = session.keep_off_observation
-            if obs is not None:
-                seed = obs.robot.transform_points(np.asarray(obs.target_robot).reshape(1, 2))[0]
-        return border_marker_specs(borders, recording, seed)
-
-    def state_text(self) -> str:
-        """The state topic's text: a TeachingState value, or ``waiting`` before the node is ready."""
-        if self.session is None:
-            return "waiting"
-        return self.session.state.value
+        return border_marker_specs(self.borders, self.recording(), self.keep_off_point())

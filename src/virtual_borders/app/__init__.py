@@ -1,0 +1,1 @@
+"""The application layer: services that compose the lower layers for every front end."""
