@@ -107,7 +107,8 @@ def cmd_apply(args: argparse.Namespace) -> int:
     if not 1 <= args.value <= 100:
         raise ConfigError(f"argument --value: expected an occupancy in 1..100, got {args.value}")
     polygon = parse_polygon(args.polygon)
-    ws = Workspace.open(args.prior, out, keepout=args.nav2_mask, keepout_arg="argument --nav2-mask" if args.nav2_mask else "")
+    mask_arg = "argument --nav2-mask" if args.nav2_mask else ""
+    ws = Workspace.open(args.prior, out, keepout=args.nav2_mask, keepout_arg=mask_arg)
     source = "cli"
     try:
         if args.seed is not None:
