@@ -110,25 +110,32 @@ def cmd_teach(args: argparse.Namespace) -> int:
 
 
 def cmd_sim(args: argparse.Namespace) -> int:
-    from ..errors import ConfigError
-    from ..ros.bridge import SimBridgeOptions, run_sim_bridge
+    from ..ros.bridge import run_sim_bridge
 
-    # Options may follow the scenario, where argparse's REMAINDER took them with the ROS args.
     ros, rest = split_ros_args(list(args.ros_args))
+    return run_sim_bridge(sim_options(args, rest, "ros sim"), ros)
+
+
+def sim_options(args: argparse.Namespace, rest: list[str], prog: str) -> Any:
+    """The bridge's SimBridgeOptions from ``args`` and the options in ``rest`` (those after the
+    scenario, which argparse's REMAINDER took with the ROS arguments)."""
+    from ..errors import ConfigError
+    from ..ros.bridge import SimBridgeOptions
+
     late = argparse.ArgumentParser(
-        prog="vborders ros sim", argument_default=argparse.SUPPRESS, add_help=False, exit_on_error=False
+        prog=f"vborders {prog}", argument_default=argparse.SUPPRESS, add_help=False, exit_on_error=False
     )
     _add_sim_options(late, exclusive=False)
     try:
         extra, unknown = late.parse_known_args(rest)
     except argparse.ArgumentError as exc:
-        raise ConfigError(f"ros sim: {exc}") from None
+        raise ConfigError(f"{prog}: {exc}") from None
     if unknown:
-        raise ConfigError(f"ros sim: unrecognized argument {unknown[0]!r} (ROS arguments are NAME:=VALUE)")
+        raise ConfigError(f"{prog}: unrecognized argument {unknown[0]!r} (ROS arguments are NAME:=VALUE)")
     for key, value in vars(extra).items():
         setattr(args, key, value)
     if args.lockstep and args.speed is not None:
-        raise ConfigError("ros sim: --lockstep and --speed exclude each other")
+        raise ConfigError(f"{prog}: --lockstep and --speed exclude each other")
     args.speed = 1.0 if args.speed is None else args.speed
     args.encoding = args.encoding or "mono8"
     args.lockstep_timeout = 2.0 if args.lockstep_timeout is None else args.lockstep_timeout
@@ -146,7 +153,7 @@ def cmd_sim(args: argparse.Namespace) -> int:
         if not (start >= 0 and duration > 0):
             raise ConfigError(f"argument --camera-dropout: expected START >= 0 and DURATION > 0, got {text!r}")
         dropout = (start, duration)
-    options = SimBridgeOptions(
+    return SimBridgeOptions(
         scenario=args.scenario,
         lockstep=bool(args.lockstep),
         speed=float(args.speed),
@@ -155,7 +162,6 @@ def cmd_sim(args: argparse.Namespace) -> int:
         seed=args.seed,
         camera_dropout=dropout,
     )
-    return run_sim_bridge(options, ros)
 
 
 def cmd_package_path(args: argparse.Namespace) -> int:
