@@ -10,7 +10,6 @@ from __future__ import annotations
 import os
 import sys
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -41,9 +40,9 @@ os.environ.update(_environment())
 def require_rclpy() -> None:
     """Skip without rclpy, except in CI (CI=true), where it must be there (make test installs it)."""
     try:
+        import nav_msgs.msg  # noqa: F401
         import rclpy  # noqa: F401
         import std_srvs.srv  # noqa: F401
-        import nav_msgs.msg  # noqa: F401
     except ImportError as exc:
         why = f"rclpy is not importable ({exc.name}): run the ROS 2 tests in .venv-ros2 (make test)"
         if os.environ.get("CI", "").lower() == "true":

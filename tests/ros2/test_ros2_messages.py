@@ -51,7 +51,7 @@ def test_camera_info_round_trip() -> None:
 
     intr = CameraIntrinsics(640, 480, 525.0, 520.0, 319.5, 239.5, (0.1, -0.2, 0.001, 0.002, 0.0))
     msg: Any = fill_camera_info2(CameraInfo(), intr, "cam", time_msg(0.0))
-    assert list(msg.k)[0] == 525.0 and msg.distortion_model == "plumb_bob"
+    assert msg.k[0] == 525.0 and msg.distortion_model == "plumb_bob"
     assert intrinsics_from_camera_info(msg) == intr
 
 

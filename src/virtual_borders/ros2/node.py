@@ -20,15 +20,18 @@ Topics (relative names, remappable with ``--ros-args -r``):
 Time is the node's ROS clock (``/clock`` with ``use_sim_time``): the session steps at each
 image's stamp and reads no clock itself. The watchdog runs on the steady clock, so a stopped
 ``/clock`` cannot stop it: when images or odometry have not arrived for ``stale_timeout`` of wall
-time, the robot gets a zero twist (within ``stale_timeout``: the check allows for its own period).
+time, the robot gets a zero twist (within ``stale_timeout``: the check allows for its own period and
+the delivery).
 """
 
 from __future__ import annotations
 
 import contextlib
+import math
 import signal
 import threading
 import time
+import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -51,8 +54,10 @@ from .pose import AmclOdomPose, PoseSource, subscribe_amcl_odom
 
 # Warnings about bad or stale inputs repeat at most this often (s).
 _WARN_PERIOD_S = 5.0
-# After the shutdown zero twist, give the middleware this long to deliver it (s).
-_FLUSH_S = 0.3
+# What the watchdog allows for getting a zero twist to the base (publish, middleware, scheduling).
+_DELIVERY_S = 0.05
+# After the shutdown zero twist, wait at most this long for its delivery (s).
+_FLUSH_S = 1.0
 
 
 def latched_qos(depth: int = 1) -> Any:
@@ -92,6 +97,7 @@ class TeachNode2:
         self._image_arrival: float | None = None  # steady seconds of the last usable image
         self._last_stamp: Any = None  # the stamp of the last frame handled (a resent frame is skipped)
         self._steady = time.monotonic
+        self._warned: dict[str, float] = {}
 
         self._cmd_pub = node.create_publisher(TwistStamped if params.cmd_vel_stamped else Twist, "cmd_vel", 10)
         self._map_pub = node.create_publisher(GridMsg, "~/map", latched_qos())
@@ -131,10 +137,18 @@ class TeachNode2:
         ]
         # The steady clock: the watchdog must fire when /clock stops too.
         self._period = 1.0 / p.rate
-        self._watchdog = node.create_timer(self._period, self._on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._watchdog = node.create_timer(self._period, self._on_watchdog, clock=steady)
 
     def _warn(self, text: str) -> None:
-        self._log.warning(text, throttle_duration_sec=_WARN_PERIOD_S)
+        """A warning, at most every _WARN_PERIOD_S per kind (the text before its first colon).
+
+        rclpy throttles per call site, and every warning passes through this one."""
+        kind = text.split(":", 1)[0]
+        now = self._steady()
+        if now - self._warned.get(kind, -math.inf) >= _WARN_PERIOD_S:
+            self._warned[kind] = now
+            self._log.warning(text)
 
     # ------------------------------------------------------------- inputs
 
@@ -173,7 +187,7 @@ class TeachNode2:
             with self._lock:
                 self._handle_image(msg)
         except VirtualBordersError as exc:
-            self._log.error(f"frame not handled: {exc}", throttle_duration_sec=_WARN_PERIOD_S)
+            self._warn(f"frame not handled: {exc}")
         finally:
             self._done_pub.publish(self._Header(stamp=msg.header.stamp, frame_id=msg.header.frame_id))
 
@@ -209,8 +223,9 @@ class TeachNode2:
     def _on_watchdog(self) -> None:
         p = self.params.teach
         now = self._steady()
-        # Fire when the next check would come too late, so the zero goes out within stale_timeout.
-        limit = max(0.0, p.stale_timeout - self._period)
+        # Fire when the next check would come too late, with time left for the delivery, so the
+        # zero reaches the base within stale_timeout of the last input.
+        limit = max(0.0, p.stale_timeout - self._period - _DELIVERY_S)
         with self._lock:
             if not self.core.ready:
                 return
@@ -231,7 +246,12 @@ class TeachNode2:
             command = self.core.shutdown_command()
             if command is not None:
                 self._send(command)
-                self._log.info("shutdown: sent a zero twist")
+                # Reliable delivery is asynchronous: wait (bounded) until every subscriber has
+                # the zero before the middleware goes away with it.
+                from rclpy.duration import Duration
+
+                acked = self._cmd_pub.wait_for_all_acked(Duration(seconds=_FLUSH_S))
+                self._log.info("shutdown: sent a zero twist" + ("" if acked else " (not acknowledged yet)"))
 
     # ------------------------------------------------------------- services
 
@@ -255,7 +275,11 @@ class TeachNode2:
                 self._publish_state()
             if result.outcome is not None:
                 self._publish_outcome(result.outcome)
-        (self._log.info if result.success else self._log.warning)(f"request: {result.message}")
+        # rclpy refuses one call site logging at two severities: one line per severity.
+        if result.success:
+            self._log.info(f"request: {result.message}")
+        else:
+            self._log.warning(f"request: {result.message}")
         return result
 
     def _service(self, call: Callable[[], ServiceResult]) -> Callable[[Any, Any], Any]:
@@ -282,7 +306,10 @@ class TeachNode2:
         if result.command is not None:
             self._send(result.command)
         for ev in result.events:
-            (self._log.debug if ev.ignored else self._log.info)(f"event {ev.kind.name}: {ev.detail}")
+            if ev.ignored:
+                self._log.debug(f"event {ev.kind.name}: {ev.detail}")
+            else:
+                self._log.info(f"event {ev.kind.name}: {ev.detail}")
         if result.outcome is not None:
             self._publish_outcome(result.outcome)
         if result.save_error:
@@ -298,7 +325,10 @@ class TeachNode2:
 
     def _publish_outcome(self, outcome: Outcome) -> None:
         text = self.core.outcome_text(outcome)
-        (self._log.info if outcome.kind is OutcomeKind.DONE else self._log.warning)(f"teaching {text}")
+        if outcome.kind is OutcomeKind.DONE:
+            self._log.info(f"teaching {text}")
+        else:
+            self._log.warning(f"teaching {text}")
         self._outcome_pub.publish(self._String(data=text))
 
     def _publish_state(self) -> None:
@@ -335,7 +365,7 @@ def init_rclpy(args: Sequence[str]) -> Any:
 
 def spin_until_signal(rclpy: Any, node: Any, before_shutdown: Callable[[], None]) -> None:
     """Spin ``node`` until SIGINT or SIGTERM, then run ``before_shutdown`` (still able to
-    publish), let the middleware deliver and shut down."""
+    publish) and shut down."""
     from rclpy.executors import SingleThreadedExecutor
 
     stop = threading.Event()
@@ -344,11 +374,13 @@ def spin_until_signal(rclpy: Any, node: Any, before_shutdown: Callable[[], None]
     executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:
+                # rclpy re-raises a callback's exception here: report it and keep serving, so
+                # that the watchdog still stops the robot.
+                node.get_logger().error("callback failed:\n" + traceback.format_exc())
         before_shutdown()
-        end = time.monotonic() + _FLUSH_S
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)

@@ -10,6 +10,7 @@ descriptors): the teaching session is built from them.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -49,9 +50,22 @@ RANGES: dict[str, tuple[float, float]] = {
 }
 
 
+# What the ROS 2 node does differently with a shared parameter (no tf: amcl_pose and odom).
+_DOCS = {
+    "map_frame": "global frame of the map, the posterior and amcl_pose",
+    "base_frame": "robot frame (the header of a TwistStamped cmd_vel)",
+    "stale_timeout": "camera images or odom not received for this long (wall time) stop the robot "
+                     "(zero Twist); also the largest age of odom at a camera frame's stamp",
+}
+
+
 def ros2_param_specs() -> tuple[ParamSpec, ...]:
     """Every parameter of the ROS 2 teaching node (besides rclpy's own ``use_sim_time``)."""
-    shared = tuple(s for s in teach_param_specs() if s.name not in _NOT_IN_ROS2)
+    shared = tuple(
+        dataclasses.replace(s, doc=_DOCS.get(s.name, s.doc).replace("~save", "~/save"))
+        for s in teach_param_specs()
+        if s.name not in _NOT_IN_ROS2
+    )
     return (
         *shared,
         ParamSpec("cmd_vel_stamped", False, bool, "publish cmd_vel as geometry_msgs/TwistStamped "
