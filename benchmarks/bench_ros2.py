@@ -46,15 +46,16 @@ os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
 
 def willow_scenario(out: Path) -> Path:
-    """A 2 m x 1.4 m keep-off rectangle in the first free 4.4 m x 3.8 m patch of the Willow map
-    (scanned from the map's centre outwards), the robot starting beside it."""
+    """A 1.6 m x 1.0 m keep-off rectangle in the free 3.6 m x 3.0 m patch of the Willow map
+    nearest its centre (its rooms and corridors leave no larger free patch), the robot starting
+    beside it."""
     from virtual_borders.io.mapfile import load_map
 
     grid = load_map(WILLOW)
     free = (grid.data == 0).astype(np.int64)
     res = grid.resolution
-    margin = 1.2
-    w, h = round((2.0 + 2 * margin) / res), round((1.4 + 2 * margin) / res)
+    bw, bh, margin = 1.6, 1.0, 1.0
+    w, h = round((bw + 2 * margin) / res), round((bh + 2 * margin) / res)
     integral = np.pad(free, ((1, 0), (1, 0))).cumsum(0).cumsum(1)
     sums = integral[h:, w:] - integral[:-h, w:] - integral[h:, :-w] + integral[:-h, :-w]
     rows, cols = np.nonzero(sums == w * h)
@@ -67,7 +68,7 @@ def willow_scenario(out: Path) -> Path:
     doc = {
         "name": "willow_bench",
         "map": str(WILLOW),
-        "border": [[x0, y0], [x0 + 2.0, y0], [x0 + 2.0, y0 + 1.4], [x0, y0 + 1.4]],
+        "border": [[x0, y0], [x0 + bw, y0], [x0 + bw, y0 + bh], [x0, y0 + bh]],
         "keep_off": "inside",
         "start_pose": [x0 - 0.6, y0 - 0.2, 0.0],
         "seed": 3,
@@ -188,6 +189,7 @@ def ros2_run(scenario: Path, log_dir: Path) -> dict[str, float | str]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skip-willow", action="store_true")
+    parser.add_argument("--only-willow", action="store_true", help="skip the baseline and the lab run")
     args = parser.parse_args()
     import cv2
 
@@ -195,18 +197,19 @@ def main() -> int:
     from virtual_borders.sim.scenario import demo_scenario, demo_scenario_path
 
     cv2.setNumThreads(1)
-    base = run_scenario(demo_scenario())
-    print(f"baseline, in process (no ROS), demo scenario: {base.real_time_factor:6.1f}x real time "
-          f"({base.sim_time_s:.1f} s simulated)")
     with tempfile.TemporaryDirectory(prefix="bench_ros2_") as tmp:
         log_dir = Path(tmp)
-        lab = ros2_run(demo_scenario_path(), log_dir)
-        rtf = float(lab["rtf"])
-        print(f"ROS 2 lock-step, demo scenario:  {rtf:6.1f}x real time ({lab['sim_s']:.1f} s simulated in "
-              f"{lab['wall_s']:.1f} s, {lab['outcome']}); target >= {TARGET_RTF:g}x ({rtf / TARGET_RTF:.2f} of "
-              f"target); {rtf / base.real_time_factor:.2f} of the in-process baseline")
-        print(f"  end of teaching -> mask received, lab map:    {lab['mask_ms']:7.1f} ms  target <= "
-              f"{TARGET_LAB_MS:g} ms ({float(lab['mask_ms']) / TARGET_LAB_MS:.2f} of target)")
+        if not args.only_willow:
+            base = run_scenario(demo_scenario())
+            print(f"baseline, in process (no ROS), demo scenario: {base.real_time_factor:6.1f}x real time "
+                  f"({base.sim_time_s:.1f} s simulated)")
+            lab = ros2_run(demo_scenario_path(), log_dir)
+            rtf = float(lab["rtf"])
+            print(f"ROS 2 lock-step, demo scenario:  {rtf:6.1f}x real time ({lab['sim_s']:.1f} s simulated in "
+                  f"{lab['wall_s']:.1f} s, {lab['outcome']}); target >= {TARGET_RTF:g}x ({rtf / TARGET_RTF:.2f} "
+                  f"of target); {rtf / base.real_time_factor:.2f} of the in-process baseline")
+            print(f"  end of teaching -> mask received, lab map:    {lab['mask_ms']:7.1f} ms  target <= "
+                  f"{TARGET_LAB_MS:g} ms ({float(lab['mask_ms']) / TARGET_LAB_MS:.2f} of target)")
         if not args.skip_willow:
             willow = ros2_run(willow_scenario(log_dir), log_dir)
             print(f"  end of teaching -> mask received, Willow map: {willow['mask_ms']:7.1f} ms  target <= "

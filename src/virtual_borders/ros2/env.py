@@ -3,8 +3,9 @@
 The wheels (ros-kilted-*) install the ROS libraries into ``<venv>/lib`` and the ament resource
 index into ``<venv>``; the middleware loads its type support and RMW plugins through both:
 ``LD_LIBRARY_PATH`` (read once by the dynamic loader at process start, hence the re-exec) and
-``AMENT_PREFIX_PATH``. A sourced ROS 2 installation (``/opt/ros/jazzy``) sets both itself; then
-nothing is changed.
+``AMENT_PREFIX_PATH``. (The wheels re-execute every Python process once to set LD_LIBRARY_PATH
+for their vendored libraries, but not AMENT_PREFIX_PATH.) A sourced ROS 2 installation
+(``/opt/ros/jazzy``) sets both itself; then nothing is changed.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ..errors import ConfigError
 
 # Set in the re-executed process, so it never re-executes again.
 _MARK = "VBORDERS_ROS2_ENV"
+_BOOTSTRAP_GUARD = "_ROS_WHEELS_BOOTSTRAP_COMPLETE"
 
 
 def wheel_prefix() -> Path | None:
@@ -59,6 +61,10 @@ def ensure_environment(argv: Sequence[str]) -> None:
         return
     env = ros2_environment(os.environ, prefix)
     env[_MARK] = "1"
+    # The wheels' own start-up hook (ros_wheels_bootstrapper.pth) adds their vendored library
+    # folders (site-packages/ros_*.libs) to LD_LIBRARY_PATH once per process tree, guarded by
+    # this variable: let it run again in the new process, whose LD_LIBRARY_PATH is ours.
+    env.pop(_BOOTSTRAP_GUARD, None)
     sys.stdout.flush()
     sys.stderr.flush()
     os.execve(sys.executable, [sys.executable, "-m", "virtual_borders.cli", *argv], env)
@@ -68,9 +74,9 @@ def import_rclpy() -> Any:
     """rclpy, or a ConfigError saying how to install it."""
     try:
         import rclpy
-    except ImportError:
+    except ImportError as exc:
         raise ConfigError(
-            "rclpy is not importable: make a venv of its own (no system site packages) and "
+            f"rclpy is not importable ({exc}): make a venv of its own (no system site packages) and "
             "`pip install -e '.[ros2]'` into it (see the README's ROS 2 section), or source a ROS 2 installation"
         ) from None
     return rclpy

@@ -126,7 +126,7 @@ class TeachNode2:
             self._log.info(f"prior map from {p.prior_map_yaml} ({grid.width} x {grid.height} cells)")
         else:
             self._map_sub = node.create_subscription(GridMsg, "map", self._on_map, latched_qos())
-        self._info_sub = node.create_subscription(CameraInfo, "camera/camera_info", self._on_camera_info,
+        self._info_sub: Any = node.create_subscription(CameraInfo, "camera/camera_info", self._on_camera_info,
                                                   sensor_qos(5))
         self._image_sub = node.create_subscription(Image, "camera/image_raw", self._on_image, sensor_qos(1))
         self._remove_sub = node.create_subscription(String, "~/remove", self._on_remove, 10)
@@ -177,10 +177,13 @@ class TeachNode2:
         with self._lock:
             if self.core.set_intrinsics(intrinsics):
                 self._log.info(f"camera intrinsics: {intrinsics.width} x {intrinsics.height}, "
-                               f"fx {intrinsics.fx:.1f} fy {intrinsics.fy:.1f}")
+                               f"fx {intrinsics.fx:.1f} fy {intrinsics.fy:.1f}; later camera_info is not read")
                 self._publish_state()
-            elif self.core.intrinsics != intrinsics:
-                self._warn("camera_info changed; keeping the first one")
+                # Later ones would be ignored anyway; at the camera rate they would cost the
+                # executor a turn each (rclpy handles one message per turn).
+                if self._info_sub is not None:
+                    self.node.destroy_subscription(self._info_sub)
+                    self._info_sub = None
 
     def _on_image(self, msg: Any) -> None:
         try:
