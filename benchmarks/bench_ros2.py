@@ -63,8 +63,8 @@ def willow_scenario(out: Path) -> Path:
         raise SystemExit("no free patch for the Willow scenario")
     cr, cc = free.shape[0] / 2, free.shape[1] / 2
     i = int(np.argmin((rows - cr) ** 2 + (cols - cc) ** 2))
-    x0 = grid.origin.x + cols[i] * res + margin
-    y0 = grid.origin.y + rows[i] * res + margin
+    x0 = round(float(grid.origin.x + cols[i] * res + margin), 3)
+    y0 = round(float(grid.origin.y + rows[i] * res + margin), 3)
     doc = {
         "name": "willow_bench",
         "map": str(WILLOW),
@@ -103,12 +103,15 @@ class Watcher:
         self.mask_at: float | None = None
         n = self.node
 
+        self.idle = False
+
         def on_clock(msg: Any) -> None:
             self.clock = (time.perf_counter(), seconds(msg.clock))
+            if self.idle and self.ready is None:
+                self.ready = self.clock  # the first tick with the node ready
 
         def on_state(msg: Any) -> None:
-            if self.ready is None and msg.data == "idle":
-                self.ready = self.clock
+            self.idle = self.idle or msg.data == "idle"
 
         def on_outcome(msg: Any) -> None:
             if self.done is None:
