@@ -342,12 +342,20 @@ def test_shutdown_during_a_teaching_stops_the_robot(tmp_path: Path, ros2_env: di
             stop(proc)
 
 
-def test_a_bad_parameter_is_refused_with_one_line(ros2_env: dict[str, str]) -> None:
+@pytest.mark.parametrize(
+    ("given", "line"),
+    [
+        ("stale_timeout:=-1.0", "error: parameter stale_timeout: expected a value in [0.01, 10], got -1.0"),
+        # Malformed for rcl itself: rcl's own log line is held back, the refusal stays one line.
+        ("rate:=[1,", "error: ROS arguments '--ros-args -p rate:=[1,': failed to initialize rcl: "),
+    ],
+)
+def test_a_bad_parameter_is_refused_with_one_line(ros2_env: dict[str, str], given: str, line: str) -> None:
     proc = subprocess.run(
-        [*vborders_argv(), "ros2", "teach", "--ros-args", "-p", "stale_timeout:=-1.0"],
+        [*vborders_argv(), "ros2", "teach", "--ros-args", "-p", given],
         env=ros2_env, capture_output=True, text=True, timeout=60,
     )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
-    assert lines == ["error: parameter stale_timeout: expected a value in [0.01, 10], got -1.0"], proc.stderr
+    assert len(lines) == 1 and lines[0].startswith(line), proc.stderr
     assert proc.stdout.strip() == ""

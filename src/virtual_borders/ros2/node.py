@@ -28,7 +28,10 @@ from __future__ import annotations
 
 import contextlib
 import math
+import os
 import signal
+import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -359,10 +362,24 @@ def init_rclpy(args: Sequence[str]) -> Any:
     rclpy = import_rclpy()
     from rclpy.signals import SignalHandlerOptions
 
-    try:
-        rclpy.init(args=["vborders", *args], signal_handler_options=SignalHandlerOptions.NO)
-    except Exception as exc:  # rclpy raises its C layer's RCLError for a malformed --ros-args
-        raise ConfigError(f"ROS arguments {' '.join(args)!r}: {str(exc).splitlines()[0]}") from None
+    # rcl logs its own line about malformed arguments to stderr before rclpy raises; hold stderr
+    # back during init, so that the refusal is one line (ours, with rcl's reason in it).
+    with tempfile.TemporaryFile() as held:
+        saved = os.dup(2)
+        sys.stderr.flush()
+        os.dup2(held.fileno(), 2)
+        try:
+            rclpy.init(args=["vborders", *args], signal_handler_options=SignalHandlerOptions.NO)
+            failure: Exception | None = None
+        except Exception as exc:  # rclpy raises its C layer's RCLError for a malformed --ros-args
+            failure = exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        if failure is not None:
+            raise ConfigError(f"ROS arguments {' '.join(args)!r}: {str(failure).splitlines()[0]}") from None
+        held.seek(0)
+        sys.stderr.write(held.read().decode(errors="replace"))
     return rclpy
 
 
