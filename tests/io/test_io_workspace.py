@@ -170,7 +170,7 @@ def test_a_changed_prior_is_refused_and_reanchor_moves_the_borders(prior_yaml: P
     changed = make_prior().data.copy()
     changed[5, 5] = 100
     save_map(OccupancyGrid(changed, 0.05), prior_yaml)
-    with pytest.raises(RegistryError, match="changed since the borders were taught.*reanchor"):
+    with pytest.raises(RegistryError, match=r"changed since the borders were taught.*reanchor"):
         Workspace.open(out, None)
     new_prior = save_map(OccupancyGrid(changed, 0.05), tmp_path / "maps" / "lab2.yaml")
     # Re-anchoring is the person's choice: it needs the registry without the identity check.
