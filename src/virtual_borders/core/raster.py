@@ -5,10 +5,15 @@ cell frame (``OccupancyGrid.grid_from_world``), where cell (ix, iy) has its cent
 (ix + 0.5, iy + 0.5). For every cell column the vertical line u = ix + 0.5 meets the edges it
 crosses (half-open rule: an edge crosses when exactly one end lies strictly right of the line) at
 heights v_k; a centre is inside iff an odd number of the v_k lie above it. Each crossing
-therefore toggles the inside state of every cell above it, so a cumulative XOR down each column
-of a toggle image gives the mask. The work is proportional to the number of crossings plus one
-pass over the polygon's bounding box, and the accumulation runs along axis 0, where numpy
-processes whole contiguous rows at a time.
+therefore toggles the inside state of every cell above it, so a running XOR up each column of a
+sparse toggle image gives the mask.
+
+Cost. The crossings of all edges are computed at once with numpy (one entry per edge and column
+it spans), so that part grows with the vertex count plus the polygon's width in cells. The
+running XOR is the rest, and it is done so that every cell of the bounding window is written
+once and nothing else is: see ``_fill``. Together this stays within a small factor of
+``cv2.fillPoly`` (which is inexact: it rounds vertices to cells and fills by its own rule) from
+100 to 20 000 vertices; ``benchmarks/bench_raster.py`` prints the table.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from .grid import OccupancyGrid
 
 BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
 
 
 @dataclass(frozen=True)
@@ -45,19 +51,25 @@ class Window:
 def rasterize(polygon: ArrayLike, grid: OccupancyGrid) -> BoolArray:
     """Boolean mask (H, W) of the cells of ``grid`` whose centres lie inside ``polygon`` (N, 2),
     map frame, metres, implicitly closed, even-odd rule. Parts outside the grid are clipped."""
-    mask = np.zeros(grid.shape, dtype=bool)
-    window, sub = rasterize_window(polygon, grid)
+    window, rows, cols = _crossings(polygon, grid)
+    # np.empty and zeroing only the cells outside the window, rather than np.zeros and then
+    # writing the window: every byte of the mask is written exactly once.
+    out = np.empty(grid.shape, dtype=np.uint8)
+    _zero_outside(out, window)
     if not window.empty:
-        mask[window.slices] = sub
-    return mask
+        _fill(out, window, rows, cols, np.uint8(0), np.uint8(1))
+    return out.view(np.bool_)
 
 
 def rasterize_window(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, BoolArray]:
     """The polygon's mask restricted to its bounding box within the grid: (window, mask of the
     window's shape). Fusion works on this window only, so a small border on a large map costs
     little more than the border itself."""
-    window, toggles = crossing_toggles(polygon, grid)
-    return window, fill_window(window, toggles, np.bool_(False), np.bool_(True))
+    window, rows, cols = _crossings(polygon, grid)
+    out = np.empty((_height(window), _width(window)), dtype=np.uint8)
+    if out.size:
+        _fill(out, Window(0, out.shape[0], 0, out.shape[1]), rows, cols, np.uint8(0), np.uint8(1))
+    return window, out.view(np.bool_)
 
 
 def cell_centre_bounds(lo: float, hi: float, n: int) -> tuple[int, int]:
@@ -67,9 +79,53 @@ def cell_centre_bounds(lo: float, hi: float, n: int) -> tuple[int, int]:
     return i0, max(i0, i1)
 
 
-def crossing_toggles(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, NDArray[np.int64]]:
+def crossing_toggles(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArray]:
     """The polygon's bounding window on the grid and the flat indices (row * window width + col,
-    window-relative) of the cells where the inside state flips when walking up each column."""
+    window-relative), sorted and each once, of the cells where the inside state flips when
+    walking up each column."""
+    window, rows, cols = _crossings(polygon, grid)
+    if len(rows) == 0:
+        return window, rows
+    flat = np.sort(rows * _width(window) + cols)
+    return window, _odd_multiplicity(flat)
+
+
+def fill_window(
+    window: Window, toggles: IntArray, outside: np.generic, inside: np.generic
+) -> NDArray[Any]:
+    """The window's cells filled with ``inside`` where the centre is inside the polygon and
+    ``outside`` elsewhere (both of one numpy scalar type, one byte wide), from
+    ``crossing_toggles``."""
+    bh, bw = _height(window), _width(window)
+    dtype = np.asarray(outside).dtype
+    if dtype.itemsize != 1 or np.asarray(inside).dtype != dtype:
+        raise TypeError(f"fill_window: expected two one-byte values of one type, got {dtype}")
+    off = np.asarray(outside).view(np.uint8)[()]
+    on = np.asarray(inside).view(np.uint8)[()]
+    out = np.empty((bh, bw), dtype=np.uint8)
+    if out.size:
+        rows, cols = np.divmod(np.asarray(toggles, dtype=np.int64), bw)
+        _fill(out, Window(0, bh, 0, bw), rows, cols, np.uint8(off), np.uint8(on))
+    return out.view(dtype)
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernels.
+
+
+def _height(window: Window) -> int:
+    return max(window.row1 - window.row0, 0)
+
+
+def _width(window: Window) -> int:
+    return max(window.col1 - window.col0, 0)
+
+
+def _crossings(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArray, IntArray]:
+    """The bounding window and every crossing (window-relative row, col) of an edge with a column
+    centre line, duplicates included (two crossings in one cell cancel; ``_fill`` counts parity).
+    A crossing below the window is moved to its row 0 (it flips the whole column); one above it
+    is dropped (it flips nothing in the window)."""
     # Vertices are used as given: a repeated vertex makes a zero-length edge, which crosses no
     # column, so it changes nothing here nor in the per-point test; removing it first would make
     # a degenerate (two-point) polygon differ from that test where float rounding lets its two
@@ -77,77 +133,144 @@ def crossing_toggles(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, N
     uv = grid.grid_from_world(polygon)
     nothing = np.zeros(0, dtype=np.int64)
     if len(uv) < 2:
-        return Window(0, 0, 0, 0), nothing
-    u, v = uv[:, 0], uv[:, 1]
+        return Window(0, 0, 0, 0), nothing, nothing
+    au = np.ascontiguousarray(uv[:, 0])
+    av = np.ascontiguousarray(uv[:, 1])
     # A centre on the top or right boundary is outside under the half-open rule, so the bounding
     # box is [min, max) in centres, which cell_centre_bounds computes.
-    col0, col1 = cell_centre_bounds(float(u.min()), float(u.max()), grid.width)
-    row0, row1 = cell_centre_bounds(float(v.min()), float(v.max()), grid.height)
+    col0, col1 = cell_centre_bounds(float(au.min()), float(au.max()), grid.width)
+    row0, row1 = cell_centre_bounds(float(av.min()), float(av.max()), grid.height)
     window = Window(row0, row1, col0, col1)
     if window.empty:
-        return window, nothing
-
-    au, av = u, v
-    bu, bv = np.roll(u, 1), np.roll(v, 1)
-    # Columns whose centre line the edge crosses: (au > c) != (bu > c)  <=>  min <= c < max.
-    lo = np.minimum(au, bu)
-    hi = np.maximum(au, bu)
-    c_start = np.maximum(np.ceil(lo - 0.5), col0).astype(np.int64)
-    c_end = np.minimum(np.ceil(hi - 0.5), col1).astype(np.int64)
-    counts = np.maximum(c_end - c_start, 0)
+        return window, nothing, nothing
+    # Edge i runs from b = vertex i - 1 to a = vertex i, as in the reference.
+    bu = np.empty_like(au)
+    bu[0], bu[1:] = au[-1], au[:-1]
+    bv = np.empty_like(av)
+    bv[0], bv[1:] = av[-1], av[:-1]
+    # Columns whose centre line the edge crosses: (au > c) != (bu > c)  <=>  min <= c < max,
+    # i.e. the columns ceil(min - 0.5) .. ceil(max - 0.5) - 1, clipped to the window.
+    c_start = np.ceil(np.minimum(au, bu) - 0.5)
+    c_end = np.ceil(np.maximum(au, bu) - 0.5)
+    np.maximum(c_start, col0, out=c_start)
+    np.minimum(c_end, col1, out=c_end)
+    counts = (c_end - c_start).astype(np.int64)
+    crossing = np.flatnonzero(counts > 0)
+    if len(crossing) == 0:
+        return window, nothing, nothing
+    counts = counts[crossing]
+    first_col = c_start[crossing].astype(np.int64)
     total = int(counts.sum())
-    if total == 0:
-        return window, nothing
-    bh, bw = row1 - row0, col1 - col0
-    edge = np.repeat(np.arange(len(u)), counts)
-    first = np.repeat(np.cumsum(counts) - counts, counts)
-    cols = np.repeat(c_start, counts) + (np.arange(total) - first)
-    uc = cols + 0.5
-    eau, eav, ebu, ebv = au[edge], av[edge], bu[edge], bv[edge]
+    if total == len(crossing):
+        # Every crossing edge spans one column (typical of many-vertex polygons): no expansion.
+        edge, cols = crossing, first_col
+    else:
+        # One entry per (edge, column): edge k repeated counts[k] times, columns counting up from
+        # its first column.
+        ends = np.cumsum(counts)
+        k = np.repeat(np.arange(len(crossing)), counts)
+        edge = crossing[k]
+        cols = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - first_col, counts)
     # The same expression, term for term, as the per-point reference (PNPOLY with axes swapped),
-    # so that centres lying exactly on an edge are decided identically.
-    vcross = (ebv - eav) * (uc - eau) / (ebu - eau) + eav
+    # so that centres lying exactly on an edge are decided identically: (bv - av) and (bu - au)
+    # are the same IEEE operations whether done per edge or per crossing.
+    dv = (bv - av)[edge]
+    du = (bu - au)[edge]
+    vcross = dv * (cols + 0.5 - au[edge]) / du + av[edge]
     # A centre v = iy + 0.5 is above the crossing iff iy >= ceil(vcross - 0.5); such a crossing
     # flips the parity of every centre from that row upwards.
-    rows = np.maximum(np.ceil(vcross - 0.5) - row0, 0).astype(np.int64)
-    keep = rows < bh
-    flat = rows[keep] * bw + (cols[keep] - col0)
-    # Two crossings at the same cell cancel; only odd multiplicities toggle.
-    flat.sort()
-    if len(flat) == 0:
-        return window, nothing
-    starts = np.concatenate([[0], np.flatnonzero(np.diff(flat)) + 1])
-    mult = np.diff(np.concatenate([starts, [len(flat)]]))
-    return window, flat[starts[mult % 2 == 1]]
+    rows_f = np.ceil(vcross - 0.5)
+    rows_f -= row0
+    np.maximum(rows_f, 0.0, out=rows_f)
+    keep = rows_f < row1 - row0
+    return window, rows_f[keep].astype(np.int64), cols[keep] - col0
 
 
-def fill_window(
-    window: Window, toggles: NDArray[np.int64], outside: np.generic, inside: np.generic
-) -> NDArray[Any]:
-    """The window's cells filled with ``inside`` where the centre is inside the polygon and
-    ``outside`` elsewhere (both of one numpy scalar type), from ``crossing_toggles``.
+def _odd_multiplicity(sorted_keys: IntArray) -> IntArray:
+    """The distinct values of a sorted array that occur an odd number of times."""
+    if len(sorted_keys) < 2:
+        return sorted_keys
+    new = np.empty(len(sorted_keys), dtype=bool)
+    new[0] = True
+    np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    mult = np.diff(starts, append=len(sorted_keys))
+    return sorted_keys[starts[(mult & 1) == 1]]
 
-    Cells hold ``outside ^ inside`` at toggles, then a running XOR up each column turns that into
-    exactly the two values. numpy's ``xor.accumulate`` along axis 0 is not vectorised (about 20x
-    slower than this), so the running XOR is a loop over rows, each row one vectorised XOR done
-    on 64-bit words of a row padded to a multiple of 8 bytes.
+
+def _block_rows(height: int) -> int:
+    """Rows per block of the running XOR. The loop costs about one numpy call per row of a block
+    plus one per block, so blocks of ~sqrt(height) rows minimise the calls (~2 sqrt(height))."""
+    return max(1, int(np.sqrt(height)))
+
+
+def _fill(
+    out: NDArray[np.uint8], window: Window, rows: IntArray, cols: IntArray, off: np.uint8, on: np.uint8
+) -> None:
+    """Write ``on`` where the centre is inside and ``off`` elsewhere into ``out[window.slices]``
+    (``out`` C-contiguous), from the crossings (window-relative rows and cols, duplicates allowed).
+
+    The running XOR up each column is sequential along the rows, and numpy's accumulate along
+    axis 0 is not vectorised, while a Python loop over rows costs a call per row. So the window is
+    cut into blocks of B consecutive rows and the XOR runs inside all blocks at once, B steps of
+    one call over every block's i-th row:
+
+    - the first row of each block is written directly: its state is ``off`` flipped by the parity
+      of the column's crossings at or below it, counted from the sparse crossings (a bincount over
+      blocks and a running XOR over the few block rows), not from the cells;
+    - row i of every block is a copy of row i - 1, then flipped at the crossings of that row,
+      applied as one fancy-indexed XOR on the flat buffer.
+
+    Every cell is written once and no zeroed toggle image is needed, so the cost is about one
+    memory pass over the window plus ~2 sqrt(height) numpy calls and a sort of the crossings.
     """
-    bh, bw = window.row1 - window.row0, window.col1 - window.col0
-    dtype = np.asarray(outside).dtype
-    if bh <= 0 or bw <= 0:
-        return np.zeros((max(bh, 0), max(bw, 0)), dtype=dtype)
-    off = np.asarray(outside).view(np.uint8) if dtype.itemsize == 1 else None
-    on = np.asarray(inside).view(np.uint8) if dtype.itemsize == 1 else None
-    if off is None or on is None:
-        raise TypeError(f"fill_window: expected one-byte values, got {dtype}")
+    bh, bw = _height(window), _width(window)
     flip = np.uint8(off ^ on)
-    pad = -bw % 8
-    cells = np.zeros((bh, bw + pad), dtype=np.uint8)
-    if len(toggles):
-        rows, cols = np.divmod(toggles, bw)
-        cells[rows, cols] = flip
-    cells[0] ^= np.uint8(off)
-    words = cells.view(np.uint64)
-    for i in range(1, bh):
-        np.bitwise_xor(words[i], words[i - 1], out=words[i])
-    return cells[:, :bw].view(dtype)
+    block = _block_rows(bh)
+    nblocks = -(-bh // block)
+    stride = out.shape[1]
+    base = window.row0 * stride + window.col0
+    cells = out[window.slices]
+
+    # Crossings, grouped by their row within a block and each cell once (odd multiplicity):
+    # sorting on (row mod B, flat index) does both.
+    phase = rows % block
+    flat = rows * stride + cols + base
+    size = out.size
+    keys = _odd_multiplicity(np.sort(phase * size + flat))
+    phase, flat = np.divmod(keys, size)
+    r = (flat - base) // stride
+    c = (flat - base) - r * stride
+
+    # State of each block's first row: off, flipped by every crossing at or below it. A crossing
+    # in row r first reaches the first row of block ceil(r / B).
+    reach = -(-r // block)
+    ok = reach < nblocks
+    counts = np.bincount(reach[ok] * bw + c[ok], minlength=nblocks * bw)
+    heads = (counts & 1).astype(np.uint8).reshape(nblocks, bw)
+    for k in range(1, nblocks):
+        np.bitwise_xor(heads[k], heads[k - 1], out=heads[k])
+    heads *= flip
+    heads ^= off
+    cells[0::block] = heads
+
+    # Rows 1 .. B-1 of every block. The crossings of phase 0 are in the heads already.
+    bounds = np.searchsorted(phase, np.arange(block + 1))
+    buf = out.reshape(-1)
+    for i in range(1, min(block, bh)):
+        cur = cells[i::block]
+        np.copyto(cur, cells[i - 1 :: block][: len(cur)])
+        lo, hi = bounds[i], bounds[i + 1]
+        if hi > lo:
+            buf[flat[lo:hi]] ^= flip
+
+
+def _zero_outside(out: NDArray[np.uint8], window: Window) -> None:
+    """Zero every cell of ``out`` outside ``window`` (four bands around it)."""
+    if window.empty:
+        out.fill(0)
+        return
+    out[: window.row0] = 0
+    out[window.row1 :] = 0
+    out[window.row0 : window.row1, : window.col0] = 0
+    out[window.row0 : window.row1, window.col1 :] = 0
