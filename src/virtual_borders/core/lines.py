@@ -1,0 +1,367 @@
+"""Line kernels for open borders: wall cells, ends extended to the walls, and a room split by a line.
+
+All three work in the grid's continuous cell frame (``OccupancyGrid.grid_from_world``), where cell
+(ix, iy) covers [ix, ix+1) x [iy, iy+1) and has its centre at (ix + 0.5, iy + 0.5); the frame is
+the map frame rotated and scaled by 1 / resolution, so distances in it are metres / resolution.
+
+Connectivity of the split. The region is grown over passable cells **4-connected** (through cell
+sides only), and the line blocks it as its supercover: every cell whose closed square the
+polyline touches. A 4-connected fill cannot cross any barrier that is 8-connected (cells touching
+at a corner block it), so it is stopped both by the line (which is 4-connected, stronger still)
+and by the map's own walls, which mapping often leaves as diagonal staircases of cells touching
+only at corners. An 8-connected fill would slip through such staircases, so it is offered only
+for maps known to have side-connected walls; the line stops it too, because a 4-connected line
+separates 8-connected regions.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import ndimage
+
+from ..errors import BorderError
+from .geometry import FloatArray, as_points
+from .grid import OccupancyGrid
+
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+
+# A cell at or above this value is an obstacle (nav2's default lethal threshold, 0.65 of 100).
+OBSTACLE_THRESHOLD = 65
+
+# Candidate cells are widened by this many cells before the exact per-cell test, so that float
+# rounding in the candidate bounds can never drop a cell the exact test would keep.
+_SLACK = 1e-6
+
+
+# ---------------------------------------------------------------------------------------------
+# Walls.
+
+
+def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolArray:
+    """Boolean mask (H, W) of the cells whose centre lies within ``width / 2`` metres of the open
+    ``polyline`` (N >= 2 points, map frame), the boundary included.
+
+    Exact rule, in the cell frame: centre p is kept iff for some segment a-b, with
+    d = b - a, t = clip(((p - a) . d) / (d . d), 0, 1) (t = 0 if d . d == 0) and e = a + t d - p,
+    e_u * e_u + e_v * e_v <= (width / 2 / resolution) ** 2. The test runs only on candidate cells:
+    for each segment and each cell column near it, the rows whose centre can lie within the
+    radius (the segment's stretch over that column's neighbourhood, widened by the radius), so
+    the work follows the wall's area, not the map's or the bounding box's.
+    """
+    uv = _polyline_cells(grid, polyline, "wall")
+    radius = _radius_cells(grid, width)
+    mask = np.zeros(grid.shape, dtype=bool)
+    a, b = uv[:-1], uv[1:]
+    # Chunks of segments bound the candidate arrays (a few million entries) for wide walls.
+    budget = 2_000_000
+    per_seg = (np.abs(b[:, 0] - a[:, 0]) + 2 * radius + 3) * (np.abs(b[:, 1] - a[:, 1]) + 2 * radius + 3)
+    start = 0
+    cum = np.cumsum(per_seg)
+    while start < len(a):
+        stop = int(np.searchsorted(cum, (cum[start - 1] if start else 0.0) + budget, side="right"))
+        stop = max(stop, start + 1)
+        rows, cols = _wall_candidates(grid, a[start:stop], b[start:stop], radius)
+        mask[rows, cols] = True
+        start = stop
+    return mask
+
+
+def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
+    """(rows, cols) of the cells within ``radius`` of the segments a[k]-b[k] (duplicates allowed)."""
+    au, av, bu, bv = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    du, dv = bu - au, bv - av
+    # Columns whose centre u = c + 0.5 lies within radius of the segment's u-range.
+    lo_u = np.minimum(au, bu) - radius - _SLACK
+    hi_u = np.maximum(au, bu) + radius + _SLACK
+    c0 = np.maximum(np.ceil(lo_u - 0.5), 0.0)
+    c1 = np.minimum(np.floor(hi_u - 0.5), grid.width - 1.0)
+    seg, cols = _expand(c0, c1)
+    if len(seg) == 0:
+        return seg, cols
+    # Over the columns' neighbourhood [uc - r, uc + r] the segment spans a v-range; a centre of the
+    # column within radius of the segment has v within radius of that range.
+    uc = cols + 0.5
+    sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1 = (uc - radius - sau) / sdu
+        t2 = (uc + radius - sau) / sdu
+    vertical = sdu == 0
+    tlo = np.where(vertical, 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
+    thi = np.where(vertical, 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
+    va, vb = sav + tlo * sdv, sav + thi * sdv
+    lo_v = np.minimum(va, vb) - radius - _SLACK
+    hi_v = np.maximum(va, vb) + radius + _SLACK
+    r0 = np.maximum(np.ceil(lo_v - 0.5), 0.0)
+    r1 = np.minimum(np.floor(hi_v - 0.5), grid.height - 1.0)
+    pair, rows = _expand(r0, r1)
+    if len(pair) == 0:
+        return pair, pair
+    k = seg[pair]
+    cols = cols[pair]
+    pu, pv = cols + 0.5, rows + 0.5
+    keep = _within(pu, pv, au[k], av[k], du[k], dv[k], radius)
+    return rows[keep], cols[keep]
+
+
+def _within(
+    pu: NDArray[np.floating],
+    pv: NDArray[np.floating],
+    au: FloatArray,
+    av: FloatArray,
+    du: FloatArray,
+    dv: FloatArray,
+    radius: float,
+) -> BoolArray:
+    """The exact test of ``wall_cells``'s docstring, elementwise (tests repeat it per cell)."""
+    dd = du * du + dv * dv
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = ((pu - au) * du + (pv - av) * dv) / dd
+    t = np.where(dd > 0, np.clip(t, 0.0, 1.0), 0.0)
+    eu = au + t * du - pu
+    ev = av + t * dv - pv
+    return eu * eu + ev * ev <= radius * radius
+
+
+def _expand(lo: FloatArray, hi: FloatArray) -> tuple[IntArray, IntArray]:
+    """For inclusive integer ranges [lo[k], hi[k]] (as floats): (k, value) for every value."""
+    counts = np.maximum(hi - lo + 1, 0).astype(np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty
+    k = np.repeat(np.arange(len(counts)), counts)
+    offsets = np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
+    return k, lo.astype(np.int64)[k] + offsets
+
+
+# ---------------------------------------------------------------------------------------------
+# The line as a barrier.
+
+
+def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
+    """Boolean mask (H, W) of the polyline's supercover: every cell whose closed square
+    [ix, ix+1] x [iy, iy+1] (cell frame) the open polyline touches. It is 4-connected (where the
+    line passes exactly through a cell corner, all cells at that corner are included), so no
+    4- or 8-connected fill can cross it."""
+    uv = _polyline_cells(grid, polyline, "line")
+    mask = np.zeros(grid.shape, dtype=bool)
+    a, b = uv[:-1], uv[1:]
+    au, av, bu, bv = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
+    du, dv = bu - au, bv - av
+    umin, umax = np.minimum(au, bu), np.maximum(au, bu)
+    # Columns ix whose closed strip [ix, ix+1] meets [umin, umax]: ceil(umin) - 1 .. floor(umax).
+    c0 = np.maximum(np.ceil(umin - _SLACK) - 1, 0.0)
+    c1 = np.minimum(np.floor(umax + _SLACK), grid.width - 1.0)
+    seg, cols = _expand(c0, c1)
+    if len(seg) == 0:
+        return mask
+    x0 = np.maximum(cols.astype(np.float64), umin[seg])
+    x1 = np.minimum(cols + 1.0, umax[seg])
+    sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t0 = np.where(sdu == 0, 0.0, (x0 - sau) / sdu)
+        t1 = np.where(sdu == 0, 1.0, (x1 - sau) / sdu)
+    t0, t1 = np.clip(t0, 0.0, 1.0), np.clip(t1, 0.0, 1.0)
+    va, vb = sav + t0 * sdv, sav + t1 * sdv
+    vlo, vhi = np.minimum(va, vb), np.maximum(va, vb)
+    r0 = np.maximum(np.ceil(vlo - _SLACK) - 1, 0.0)
+    r1 = np.minimum(np.floor(vhi + _SLACK), grid.height - 1.0)
+    pair, rows = _expand(r0, r1)
+    mask[rows, cols[pair]] = True
+    return mask
+
+
+@dataclass(frozen=True)
+class Extension:
+    """How far one end of a polyline was extended (metres), or None if no obstacle was found."""
+
+    start: float | None
+    end: float | None
+
+
+def extend_ends(
+    grid: OccupancyGrid, polyline: ArrayLike, max_m: float, threshold: int = OBSTACLE_THRESHOLD
+) -> tuple[FloatArray, Extension]:
+    """The polyline with each end extended along its end direction (the last segment's, pointing
+    outwards) to the first obstacle cell (value >= ``threshold``) the ray enters, at most
+    ``max_m`` metres; and the extension of each end. An end that finds no obstacle within
+    ``max_m`` (or leaves the map first) stays where it is and reports None; an end already in an
+    obstacle cell reports 0.0. The new end is the point where the ray enters that cell, so the
+    line's supercover touches the obstacle and leaves no gap."""
+    uv = _polyline_cells(grid, polyline, "line")
+    if not (math.isfinite(max_m) and max_m >= 0):
+        raise BorderError(f"line extension: expected a finite distance >= 0 m, got {max_m}")
+    p = as_points(polyline)
+    found: list[float | None] = []
+    points: list[FloatArray] = []
+    for tip, order in ((0, range(1, len(uv))), (len(uv) - 1, range(len(uv) - 2, -1, -1))):
+        # The end direction is that of the last segment of non-zero length at that end.
+        step = next((uv[tip] - uv[j] for j in order if np.any(uv[j] != uv[tip])), None)
+        if step is None:
+            raise BorderError("line: all points coincide, so its ends have no direction")
+        d = step / float(np.hypot(step[0], step[1]))
+        t = _ray_to_obstacle(grid, uv[tip], d, max_m / grid.resolution, threshold)
+        found.append(None if t is None else t * grid.resolution)
+        points.append(grid.world_from_grid((uv[tip] + (t or 0.0) * d).reshape(1, 2)))
+    parts = [points[0], p, points[1]]
+    keep = [found[0] is not None and found[0] > 0, True, found[1] is not None and found[1] > 0]
+    out = np.vstack([q for q, k in zip(parts, keep) if k])
+    return out, Extension(found[0], found[1])
+
+
+def _ray_to_obstacle(
+    grid: OccupancyGrid, origin: FloatArray, direction: FloatArray, max_cells: float, threshold: int
+) -> float | None:
+    """Distance (cells) along the ray at which it enters the first cell >= threshold, or None.
+
+    The cells the ray visits are those between consecutive crossings of the grid lines u = k and
+    v = k (all found at once, no stepping), so no cell whose interior it passes through is
+    skipped."""
+    ts = [np.zeros(1), np.array([max_cells])]
+    for axis in (0, 1):
+        if direction[axis] != 0:
+            lo, hi = sorted((origin[axis], origin[axis] + direction[axis] * max_cells))
+            ks = np.arange(math.floor(lo) + 1, math.ceil(hi))
+            ts.append((ks - origin[axis]) / direction[axis])
+    t = np.unique(np.clip(np.concatenate(ts), 0.0, max_cells))
+    # A cell is identified by the midpoint of each interval between consecutive crossings; the
+    # starting cell by the origin itself.
+    mids = np.concatenate([[0.0], (t[:-1] + t[1:]) / 2]) if len(t) > 1 else np.zeros(1)
+    entry = np.concatenate([[0.0], t[:-1]]) if len(t) > 1 else np.zeros(1)
+    pts = origin[None, :] + mids[:, None] * direction[None, :]
+    cells = np.floor(pts).astype(np.int64)
+    inside = (cells[:, 0] >= 0) & (cells[:, 0] < grid.width) & (cells[:, 1] >= 0) & (cells[:, 1] < grid.height)
+    if not inside[0]:
+        return None
+    # Stop at the first cell off the map: beyond it the ray finds nothing the map knows.
+    off = np.flatnonzero(~inside)
+    n = int(off[0]) if len(off) else len(cells)
+    values = grid.data[cells[:n, 1], cells[:n, 0]]
+    hit = np.flatnonzero(values >= threshold)
+    return float(entry[hit[0]]) if len(hit) else None
+
+
+# ---------------------------------------------------------------------------------------------
+# Splits.
+
+
+def passable_cells(grid: OccupancyGrid, threshold: int = OBSTACLE_THRESHOLD) -> BoolArray:
+    """Cells a split's fill may enter: known (>= 0) and below the obstacle threshold."""
+    d = grid.data
+    return (d >= 0) & (d < threshold)
+
+
+def split_region(
+    grid: OccupancyGrid,
+    polyline: ArrayLike,
+    seed: ArrayLike,
+    connectivity: int = 4,
+    threshold: int = OBSTACLE_THRESHOLD,
+) -> BoolArray:
+    """Boolean mask (H, W) of the cells reachable from ``seed`` (map frame) over passable cells
+    (see ``passable_cells``) without entering the polyline's supercover (``line_cells``), moving
+    through cell sides (``connectivity=4``, the default and the safe choice, see the module
+    docstring) or sides and corners (8). The line cells themselves are not in the region.
+
+    Raises BorderError if the seed is off the map, on the line or on a blocked cell; if the region
+    reaches the edge of the map (the map does not close it); or if it leaks round an end of the
+    line (it reaches cells on both sides of the line, so the line does not split the room: extend
+    its ends to the walls first, see ``extend_ends``).
+
+    The fill is ``scipy.ndimage.label`` on a window around the seed, grown (doubled) while the
+    seed's component touches the window's border, so a room costs about its own size.
+    """
+    if connectivity not in (4, 8):
+        raise BorderError(f"split: connectivity must be 4 or 8, got {connectivity}")
+    uv = _polyline_cells(grid, polyline, "split line")
+    s = as_points(seed)
+    if len(s) != 1 or not np.all(np.isfinite(s)):
+        raise BorderError(f"split: expected one finite seed point x,y, got {s.tolist()}")
+    sx, sy = (int(v) for v in grid.cell_from_world(s)[0])
+    if not (0 <= sx < grid.width and 0 <= sy < grid.height):
+        raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is off the map")
+    line = line_cells(grid, polyline)
+    if line[sy, sx]:
+        raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) lies on the line; put it clearly on one side")
+    d = grid.data
+    if not (0 <= d[sy, sx] < threshold):
+        raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is on an occupied or unknown cell")
+    structure = ndimage.generate_binary_structure(2, 1 if connectivity == 4 else 2)
+    h, w = grid.shape
+    half = 64
+    while True:
+        r0, r1 = max(0, sy - half), min(h, sy + half + 1)
+        c0, c1 = max(0, sx - half), min(w, sx + half + 1)
+        win = d[r0:r1, c0:c1]
+        free = (win >= 0) & (win < threshold) & ~line[r0:r1, c0:c1]
+        labels, _ = ndimage.label(free, structure=structure)
+        region = labels == labels[sy - r0, sx - c0]
+        # The component is complete unless it touches a window side that is not the map's edge.
+        rims = ((r0 > 0, region[0]), (r1 < h, region[-1]), (c0 > 0, region[:, 0]), (c1 < w, region[:, -1]))
+        if not any(inner and rim.any() for inner, rim in rims):
+            break
+        half *= 2
+    if any(not inner and rim.any() for inner, rim in rims):
+        raise BorderError(
+            "split: the region from the seed reaches the edge of the map, so the walls and the line do not enclose it"
+        )
+    out = np.zeros(grid.shape, dtype=bool)
+    out[r0:r1, c0:c1] = region
+    if _reaches_both_sides(grid, uv, out, line):
+        raise BorderError(
+            "split: the region from the seed leaks round an end of the line to its other side; "
+            "extend the line's ends to the walls"
+        )
+    return out
+
+
+def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: BoolArray) -> bool:
+    """Whether the region holds cells on both sides of the line: probes 1.5 cells either side of
+    every segment, every cell along it; probes on line cells are skipped."""
+    a, b = uv[:-1], uv[1:]
+    d = b - a
+    length = np.hypot(d[:, 0], d[:, 1])
+    ok = length > 0
+    a, d, length = a[ok], d[ok], length[ok]
+    if len(a) == 0:
+        return False
+    n = np.maximum(np.ceil(length).astype(np.int64), 1)
+    k = np.repeat(np.arange(len(a)), n)
+    frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / n[k]
+    pts = a[k] + frac[:, None] * d[k]
+    normal = np.column_stack([-d[k, 1], d[k, 0]]) / length[k, None]
+    sides = []
+    for sign in (1.0, -1.0):
+        q = np.floor(pts + sign * 1.5 * normal).astype(np.int64)
+        on = (q[:, 0] >= 0) & (q[:, 0] < grid.width) & (q[:, 1] >= 0) & (q[:, 1] < grid.height)
+        q = q[on]
+        q = q[~line[q[:, 1], q[:, 0]]]
+        sides.append(bool(region[q[:, 1], q[:, 0]].any()))
+    return sides[0] and sides[1]
+
+
+# ---------------------------------------------------------------------------------------------
+# Input checks.
+
+
+def _polyline_cells(grid: OccupancyGrid, polyline: ArrayLike, what: str) -> FloatArray:
+    try:
+        p = as_points(polyline)
+    except ValueError as exc:
+        raise BorderError(f"{what}: {exc}") from None
+    if len(p) < 2:
+        raise BorderError(f"{what}: expected at least 2 points, got {len(p)}")
+    if not np.all(np.isfinite(p)):
+        raise BorderError(f"{what}: points must be finite numbers")
+    return grid.grid_from_world(p)
+
+
+def _radius_cells(grid: OccupancyGrid, width: float) -> float:
+    if not (math.isfinite(width) and width > 0):
+        raise BorderError(f"wall: expected a width > 0 m, got {width}")
+    return width / 2.0 / grid.resolution
