@@ -7,7 +7,15 @@
    ours against one numpy.maximum pass over the grid (the memory floor). Target: within 4x.
    Peak extra memory is measured with tracemalloc (numpy reports its buffers there).
 
-Run: .venv/bin/python benchmarks/bench_raster.py [--repeat 15] [--quick]
+3. Scaling table (issue 13): the rasterization alone of a round polygon covering ~44 % of the
+   grid, at 1000², 4000² and 8000² cells with 100, 2000 and 20 000 vertices, against
+   cv2.fillPoly (inexact: vertices rounded to cells) on the same polygon into a reused buffer and
+   one in-place numpy.maximum pass of two grids. "ours" is ``rasterize_window`` (the mask of the
+   polygon's bounding window, what fusion uses); "full mask" is ``rasterize`` (a fresh H x W
+   mask, which must write every cell of the grid). Targets: ours <= 2x fillPoly at 2000 and
+   20 000 vertices, <= 2 ms at 100 vertices on 4000². Printed as a markdown table.
+
+Run: .venv/bin/python benchmarks/bench_raster.py [--repeat 15] [--quick] [--table-only]
 """
 
 from __future__ import annotations
@@ -24,7 +32,7 @@ import numpy as np
 from virtual_borders.core.border import Border
 from virtual_borders.core.fusion import apply_border
 from virtual_borders.core.grid import OccupancyGrid
-from virtual_borders.core.raster import rasterize
+from virtual_borders.core.raster import rasterize, rasterize_window
 
 
 def recorded_path(n: int, centre: tuple[float, float], radius: float, rng: np.random.Generator) -> np.ndarray:
@@ -78,11 +86,55 @@ def peak_bytes(fn: Callable[[], object]) -> int:
     return peak
 
 
+def min_ms(fn: Callable[[], object], repeat: int) -> float:
+    """The fastest of ``repeat`` runs: on a shared machine the least disturbed one."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times) * 1e3
+
+
+def scaling_table(repeat: int) -> None:
+    import cv2
+
+    print(
+        "| grid | vertices | ours (window) | full mask | `cv2.fillPoly` (inexact) | in-place `numpy.maximum` "
+        "| ours / fillPoly |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for n_cells in (1000, 4000, 8000):
+        grid = OccupancyGrid.filled(n_cells, n_cells, 0.025)
+        side = n_cells * grid.resolution
+        radius = side * math.sqrt(0.44 / math.pi)
+        a = np.zeros(grid.shape, np.int8)
+        b = np.ones(grid.shape, np.int8)
+        floor = min_ms(lambda: np.maximum(a, b, out=a), repeat)
+        for n in (100, 2000, 20000):
+            t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+            poly = np.column_stack([side / 2 + radius * np.cos(t), side / 2 + radius * np.sin(t)])
+            pts = [np.round(grid.grid_from_world(poly) - 0.5).astype(np.int32)]
+            img = np.zeros(grid.shape, np.uint8)
+            # Interleaved, so that load from other processes hits both alike.
+            ours, full, cv = [], [], []
+            for _ in range(repeat):
+                ours.append(min_ms(lambda: rasterize_window(poly, grid), 1))
+                full.append(min_ms(lambda: rasterize(poly, grid), 1))
+                cv.append(min_ms(lambda: cv2.fillPoly(img, pts, 1), 1))
+            o, f, c = min(ours), min(full), min(cv)
+            print(f"| {n_cells}² | {n:,} | {o:.2f} ms | {f:.2f} ms | {c:.2f} ms | {floor:.2f} ms | {o / c:.2f}x |")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="time the pure-Python baseline on every 10th row only")
+    ap.add_argument("--table-only", action="store_true", help="print the scaling table only")
     args = ap.parse_args()
+    if args.table_only:
+        scaling_table(args.repeat)
+        return 0
     rng = np.random.default_rng(7)
 
     # 1. Lab grid against the literal per-cell Φ.
@@ -138,6 +190,8 @@ def main() -> int:
         )
     except ImportError:
         pass
+    print()
+    scaling_table(args.repeat)
     return 0
 
 
