@@ -424,7 +424,7 @@ def test_bad_yaml_values_name_file_and_key(tmp_path: Path, text: str, key: str) 
         load_map(y)
     msg = str(info.value)
     assert str(y) in msg
-    assert f"'{key}'" in msg
+    assert f"'{key}" in msg  # 'origin' or 'origin[1]'
     assert "expected" in msg and "got" in msg
     assert "\n" not in msg
 

@@ -10,8 +10,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..checks import MAX_COORDINATE_M, show
 from ..errors import BorderError
-from .geometry import FloatArray, distinct_vertices, perimeter, point_in_polygon, signed_area
+from .geometry import (
+    FloatArray,
+    distinct_vertices,
+    perimeter,
+    point_in_polygon,
+    self_intersections,
+    signed_area,
+)
 from .grid import OCCUPIED
 
 # Areas below this are a recording that never left the spot, not a border (m²).
@@ -53,17 +61,26 @@ class Border:
             raise BorderError(f"border {self.id or '?'} polygon: expected shape (N, 2), got {poly.shape}")
         if seed.shape != (2,):
             raise BorderError(f"border {self.id or '?'} seed: expected 2 numbers, got {seed.shape[0]}")
-        if not (np.all(np.isfinite(poly)) and np.all(np.isfinite(seed))):
-            raise BorderError(f"border {self.id or '?'}: polygon and seed must be finite numbers")
+        name = f"border {self.id or '?'}"
+        check_coordinates(poly, f"{name} polygon")
+        check_coordinates(seed.reshape(1, 2), f"{name} seed")
         poly = distinct_vertices(poly)
-        if len(np.unique(poly, axis=0)) < 3:
-            n = len(np.unique(poly, axis=0))
-            raise BorderError(f"border {self.id or '?'} polygon: expected at least 3 distinct points, got {n}")
-        if abs(signed_area(poly)) < MIN_AREA_M2:
-            area = signed_area(poly)
-            raise BorderError(f"border {self.id or '?'} polygon: expected a non-zero area, got {area:.3g} m²")
-        if not (isinstance(self.value, (int, np.integer)) and 1 <= int(self.value) <= 100):
-            raise BorderError(f"border {self.id or '?'} value: expected an integer in 1..100, got {self.value!r}")
+        n = len(np.unique(poly, axis=0))
+        if n < 3:
+            raise BorderError(f"{name} polygon: expected at least 3 distinct points, got {n}")
+        area = signed_area(poly)
+        if abs(area) < MIN_AREA_M2:
+            # A bow-tie's lobes cancel in the signed area: say what is really wrong with it.
+            # (Points all on one line fold back onto themselves too; "no area" says that better.)
+            collinear = np.linalg.matrix_rank(poly - poly[0], tol=1e-9 * float(np.ptp(poly)) + 1e-300) < 2
+            crossing = [] if collinear else self_intersections(poly, limit=1)
+            if crossing:
+                raise BorderError(f"{name} polygon: {_crossing_text(crossing[0])}; expected a simple polygon")
+            raise BorderError(f"{name} polygon: expected a non-zero area, got {area:.3g} m²")
+        if isinstance(self.value, (bool, np.bool_)) or not isinstance(self.value, (int, np.integer)):
+            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
+        if not 1 <= int(self.value) <= 100:
+            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
         poly.flags.writeable = False
         seed.flags.writeable = False
         object.__setattr__(self, "polygon", poly)
@@ -113,6 +130,36 @@ class Border:
             span = float(np.max(poly.max(axis=0) - lo))
             seed = lo - max(1e-3, 0.01 * span)
         return cls(polygon=poly, seed=seed, **kwargs)
+
+
+def check_coordinates(points: FloatArray, what: str) -> None:
+    """Refuse non-finite coordinates and any beyond ±MAX_COORDINATE_M, before arithmetic on them
+    can overflow (1e300² is inf; float -> cell index of 1e308 raises OverflowError)."""
+    finite = np.isfinite(points)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite.all(axis=1))[0])
+        raise BorderError(f"{what}: expected finite numbers, got point {k} = {show(points[k].tolist())}")
+    big = np.abs(points) > MAX_COORDINATE_M
+    if big.any():
+        k = int(np.flatnonzero(big.any(axis=1))[0])
+        raise BorderError(
+            f"{what}: expected coordinates within ±{MAX_COORDINATE_M:g} m, got point {k} = {show(points[k].tolist())}"
+        )
+
+
+def check_simple(polygon: ArrayLike, what: str = "polygon") -> FloatArray:
+    """The polygon's distinct vertices if it is simple (no edge touches or crosses another);
+    else BorderError naming the first crossing: which edges, and where."""
+    p = distinct_vertices(np.asarray(polygon, dtype=np.float64))
+    crossing = self_intersections(p, limit=1)
+    if crossing:
+        raise BorderError(f"{what}: {_crossing_text(crossing[0])}; expected a simple polygon")
+    return p
+
+
+def _crossing_text(crossing: tuple[int, int, tuple[float, float]]) -> str:
+    i, j, (x, y) = crossing
+    return f"self-intersecting: edges {i} and {j} (from vertex {i} and from vertex {j}) meet at ({x:.6g}, {y:.6g})"
 
 
 def interior_point(polygon: ArrayLike) -> FloatArray:

@@ -22,35 +22,31 @@ because the marker pose uses OpenCV's standard distortion model.
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from ..checks import check_int, check_number, check_one_of, check_str, fail, show
 from ..core.camera import CameraIntrinsics
 from ..errors import CalibrationError
 from .atomic import atomic_write_text
+from .yamlio import load_yaml_file
 
 # Both ROS models are OpenCV's standard model, which takes 4, 5, 8, 12 or 14 coefficients (drivers
 # write plumb_bob with 8 as well); equidistant (fisheye) is a different model.
 _MODELS = ("plumb_bob", "rational_polynomial")
 _COUNTS = (4, 5, 8, 12, 14)
+_CALIB_KEYS = ("image_width", "image_height", "camera_matrix", "distortion_coefficients", "projection_matrix")
+_MESSAGE_KEYS = ("width", "height", "K", "D", "P", "R")
 
 
 def load_camera_info(path: str | os.PathLike[str], rectified: bool = False) -> CameraIntrinsics:
     """The intrinsics in ``path``. ``rectified``: for rectified images (image_rect), take the focal
     lengths and principal point from the projection matrix and no distortion."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise CalibrationError(f"camera calibration {p}: cannot read it ({exc.strerror or exc})") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise CalibrationError(f"camera calibration {p}: not valid YAML ({_first_line(exc)})") from None
+    doc = load_yaml_file(p, "a camera calibration YAML file", CalibrationError)
     if not isinstance(doc, dict):
         raise CalibrationError(f"camera calibration {p}: expected a YAML mapping, got {type(doc).__name__}")
     return _Reader(p, doc).intrinsics(rectified)
@@ -82,8 +78,10 @@ class _Reader:
     def __init__(self, path: Path, doc: dict[str, Any]) -> None:
         self.path = path
         self.doc = doc
-        # A CameraInfo message dump has K (or k) and no camera_matrix.
-        self.message = "camera_matrix" not in doc and any(k in doc for k in ("K", "k"))
+        # A CameraInfo message dump has width/height/K/D/P (lower-case in ROS 2) and none of the
+        # calibration file's keys; decided on every key, so a dump without K is told it lacks K.
+        calib = any(k in doc for k in _CALIB_KEYS)
+        self.message = not calib and any(k in doc or k.lower() in doc for k in _MESSAGE_KEYS)
 
     def intrinsics(self, rectified: bool) -> CameraIntrinsics:
         width = self._int("width" if self.message else "image_width")
@@ -94,9 +92,7 @@ class _Reader:
         if (k[3], k[6], k[7], k[8]) != (0.0, 0.0, 0.0, 1.0):
             raise CalibrationError(f"{self._where(self._key_k)}: expected a pinhole matrix [fx 0 cx; 0 fy cy; 0 0 1]")
         fx, cx, fy, cy = k[0], k[2], k[4], k[5]
-        model = self.doc.get("distortion_model", "plumb_bob")
-        if not isinstance(model, str):
-            raise CalibrationError(f"{self._where('distortion_model')}: expected a string, got {model!r}")
+        model = check_str(self.doc.get("distortion_model", "plumb_bob"), self._file, "distortion_model", error=CalibrationError)
         if rectified:
             proj = self._matrix("P" if self.message else "projection_matrix", 3, 4)
             fx, cx, fy, cy = proj[0], proj[2], proj[5], proj[6]
@@ -112,8 +108,12 @@ class _Reader:
     def _key_k(self) -> str:
         return self._real_key("K") if self.message else "camera_matrix"
 
+    @property
+    def _file(self) -> str:
+        return f"camera calibration {self.path}"
+
     def _where(self, key: str) -> str:
-        return f"camera calibration {self.path} key {key!r}"
+        return f"camera calibration {self.path}: key {key!r}"
 
     def _real_key(self, key: str) -> str:
         if self.message and key not in self.doc and key.lower() in self.doc:
@@ -127,20 +127,12 @@ class _Reader:
         return self.doc[real]
 
     def _int(self, key: str) -> int:
-        v = self._get(key)
-        if isinstance(v, bool) or not isinstance(v, int) or v <= 0:
-            raise CalibrationError(f"{self._where(key)}: expected a positive integer, got {v!r}")
-        return v
+        return check_int(self._get(key), self._file, self._real_key(key), minimum=1, error=CalibrationError)
 
     def _numbers(self, key: str, value: Any) -> list[float]:
-        if not isinstance(value, list) or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
-        ):
-            raise CalibrationError(f"{self._where(key)}: expected a list of numbers, got {value!r}")
-        out = [float(x) for x in value]
-        if not all(math.isfinite(x) for x in out):
-            raise CalibrationError(f"{self._where(key)}: expected finite numbers, got {value!r}")
-        return out
+        if not isinstance(value, list):
+            fail(self._file, key, "a list of numbers", value, CalibrationError)
+        return [check_number(x, self._file, f"{key}[{i}]", error=CalibrationError) for i, x in enumerate(value)]
 
     def _matrix(self, key: str, rows: int, cols: int) -> list[float]:
         value = self._get(key)
@@ -155,7 +147,7 @@ class _Reader:
                     raise CalibrationError(f"camera calibration {self.path}: missing key '{real}.{sub}'")
             if (value["rows"], value["cols"]) != (rows, cols):
                 raise CalibrationError(
-                    f"{self._where(real)}: expected {rows}x{cols}, got {value['rows']}x{value['cols']}"
+                    f"{self._where(real)}: expected {rows}x{cols}, got {show(value['rows'])}x{show(value['cols'])}"
                 )
             data = self._numbers(f"{real}.data", value["data"])
         if len(data) != rows * cols:
@@ -173,10 +165,7 @@ class _Reader:
             data = self._numbers(f"{key}.data", value["data"])
         else:
             raise CalibrationError(f"{self._where(key)}: expected a mapping with rows, cols, data")
-        if model not in _MODELS:
-            raise CalibrationError(
-                f"{self._where('distortion_model')}: expected one of {', '.join(_MODELS)}, got {model!r}"
-            )
+        model = check_one_of(model, _MODELS, self._file, "distortion_model", CalibrationError)
         if len(data) == 0 or all(v == 0.0 for v in data):
             return (0.0, 0.0, 0.0, 0.0, 0.0)
         if len(data) not in _COUNTS:
@@ -185,6 +174,3 @@ class _Reader:
             )
         return tuple(data)
 
-
-def _first_line(exc: Exception) -> str:
-    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__

@@ -35,19 +35,32 @@ import json
 import math
 import os
 import re
+import stat
+import struct
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
+from ..checks import (
+    MAX_COORDINATE_M,
+    check_coordinate,
+    check_number,
+    check_positive,
+    check_str,
+    fail,
+    is_number,
+    os_reason,
+    show,
+)
 from ..core.geometry import Pose2D
 from ..core.grid import UNKNOWN, OccupancyGrid
 from ..errors import MapFileError
 from .atomic import atomic_write_bytes, atomic_write_text
+from .yamlio import load_yaml_file
 
 PathLike = str | os.PathLike[str]
 
@@ -70,6 +83,15 @@ _PIXEL_UNKNOWN = 205
 _PIXEL_FREE = 254
 
 IMAGE_FORMATS = ("pgm", "png", "bmp")
+
+# Largest map image read, in pixels, unless raised with VBORDERS_MAX_PIXELS (the CLI's
+# --max-pixels sets it). 100 M pixels is a 1 km x 1 km building at 10 cm, about 1.5 GB while
+# decoding; the check reads only the header, so a file that merely claims 10^10 pixels costs
+# nothing and never reaches OpenCV (whose own limit, 2^30, raises an unexplained cv2.error).
+DEFAULT_MAX_PIXELS = 100_000_000
+MAX_PIXELS_ENV = "VBORDERS_MAX_PIXELS"
+# OpenCV refuses more than this (CV_IO_MAX_IMAGE_PIXELS) whatever we allow.
+_OPENCV_MAX_PIXELS = 1 << 30
 _REQUIRED_KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
 
 
@@ -88,7 +110,7 @@ class MapMode(Enum):
         if isinstance(value, str):
             with contextlib.suppress(ValueError):
                 return cls(value.strip().lower())
-        raise MapFileError(f"{where}: expected one of trinary, scale, raw, got {value!r}")
+        raise MapFileError(f"{where}: expected one of trinary, scale, raw, got {show(value)}")
 
 
 @dataclass(frozen=True)
@@ -114,40 +136,32 @@ def read_map_yaml(yaml_path: PathLike) -> MapMetadata:
     """Parse and validate a map_server YAML; raises MapFileError naming the file and the key."""
     path = Path(yaml_path).expanduser()
     doc = _load_yaml_mapping(path)
+    where = str(path)
     for key in _REQUIRED_KEYS:
         if key not in doc:
             raise MapFileError(f"{path}: key '{key}': expected a value (nav2 requires it), got no such key")
 
-    image = doc["image"]
-    if not isinstance(image, str) or not image.strip():
-        raise MapFileError(f"{path}: key 'image': expected a non-empty file name, got {image!r}")
+    image = check_str(doc["image"], where, "image", nonempty=True, error=MapFileError)
     image_path = Path(image)
     if not image_path.is_absolute():
         image_path = path.parent / image_path
     image_path = Path(os.path.abspath(image_path))
 
-    resolution = _number(path, "resolution", doc["resolution"])
-    if not (math.isfinite(resolution) and resolution > 0):
-        raise MapFileError(
-            f"{path}: key 'resolution': expected a finite number > 0, got {doc['resolution']!r}"
-        )
-
+    resolution = check_positive(doc["resolution"], where, "resolution", error=MapFileError)
+    if resolution > MAX_COORDINATE_M:
+        fail(where, "resolution", f"a cell size <= {MAX_COORDINATE_M:g} m", doc["resolution"], MapFileError)
     origin = doc["origin"]
-    if (
-        not isinstance(origin, (list, tuple))
-        or len(origin) != 3
-        or not all(_is_number(v) and math.isfinite(v) for v in origin)
-    ):
-        raise MapFileError(
-            f"{path}: key 'origin': expected a list of 3 finite numbers [x, y, yaw], got {origin!r}"
-        )
+    if not isinstance(origin, (list, tuple)) or len(origin) != 3:
+        fail(where, "origin", "a list of 3 finite numbers [x, y, yaw]", origin, MapFileError)
+    ox = check_coordinate(origin[0], where, "origin[0]", error=MapFileError)
+    oy = check_coordinate(origin[1], where, "origin[1]", error=MapFileError)
+    oyaw = check_number(origin[2], where, "origin[2]", error=MapFileError)
 
     negate = doc["negate"]
     # nav2 reads negate as an int (non-zero = true) and falls back to a bool.
-    if isinstance(negate, int):  # bool is an int subclass
-        negate_flag = bool(negate)
-    else:
-        raise MapFileError(f"{path}: key 'negate': expected 0, 1 or a boolean, got {negate!r}")
+    if not isinstance(negate, int):  # bool is an int subclass
+        fail(where, "negate", "0, 1 or a boolean", negate, MapFileError)
+    negate_flag = bool(negate)
 
     occupied = _number(path, "occupied_thresh", doc["occupied_thresh"])
     free = _number(path, "free_thresh", doc["free_thresh"])
@@ -160,7 +174,7 @@ def read_map_yaml(yaml_path: PathLike) -> MapMetadata:
     return MapMetadata(
         image=image_path,
         resolution=resolution,
-        origin=Pose2D(float(origin[0]), float(origin[1]), float(origin[2])),
+        origin=Pose2D(ox, oy, oyaw),
         negate=negate_flag,
         occupied_thresh=occupied,
         free_thresh=free,
@@ -208,40 +222,24 @@ def decode_lut(meta: MapMetadata) -> NDArray[np.int8]:
 
 
 def _load_yaml_mapping(path: Path) -> dict[Any, Any]:
-    if not path.exists():
-        raise MapFileError(f"{path}: expected an existing map YAML file, got no such file")
-    if not path.is_file():
-        raise MapFileError(f"{path}: expected a map YAML file, got a directory or special file")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise MapFileError(f"{path}: expected a readable map YAML file, got {exc.strerror}") from None
-    try:
-        # libyaml's loader when PyYAML has it (same YAML 1.1 rules, several times faster).
-        doc = yaml.load(raw, Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-    except yaml.YAMLError as exc:
-        raise MapFileError(f"{path}: expected valid YAML, got {_yaml_problem(exc)}") from None
+    doc = load_yaml_file(path, "an existing map YAML file", MapFileError)
     if not isinstance(doc, dict):
         got = "an empty file" if doc is None else f"a {type(doc).__name__}"
         raise MapFileError(f"{path}: expected a YAML mapping of map keys, got {got}")
     return doc
 
 
-def _yaml_problem(exc: yaml.YAMLError) -> str:
-    problem = getattr(exc, "problem", None) or getattr(exc, "reason", None) or type(exc).__name__
-    mark = getattr(exc, "problem_mark", None)
-    where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-    return " ".join(f"{problem}{where}".split())
-
-
 def _is_number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    return is_number(v)
 
 
 def _number(path: Path, key: str, value: object) -> float:
     if not _is_number(value):
-        raise MapFileError(f"{path}: key '{key}': expected a number, got {value!r}")
-    return float(value)  # type: ignore[arg-type]
+        raise MapFileError(f"{path}: key '{key}': expected a number, got {show(value)}")
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        raise MapFileError(f"{path}: key '{key}': expected a finite number, got {show(value)}") from None
 
 
 def _check_thresholds(where: str, occupied: float, free: float, kind: str = "key") -> None:
@@ -264,19 +262,35 @@ def _read_grey_alpha(
     image: Path, yaml_path: Path
 ) -> tuple[NDArray[np.uint8], NDArray[np.uint8] | None]:
     """8-bit grey levels (H, W) and 8-bit alpha (H, W) or None, in image row order."""
-    import cv2
-
     where = f"{image} (image of {yaml_path})"
-    if not image.is_file():
-        got = "a directory" if image.is_dir() else "no such file"
-        raise MapFileError(f"{where}: key 'image': expected an existing image file, got {got}")
     try:
-        data = image.read_bytes()
+        st = os.stat(image)
     except OSError as exc:
-        raise MapFileError(f"{where}: key 'image': expected a readable file, got {exc.strerror}") from None
+        raise MapFileError(f"{where}: key 'image': expected an existing image file, got {os_reason(exc)}") from None
+    if not stat.S_ISREG(st.st_mode):
+        got = "a directory" if stat.S_ISDIR(st.st_mode) else "a special file"
+        raise MapFileError(f"{where}: key 'image': expected an existing image file, got {got}")
+    limit = max_pixels()
+    try:
+        with open(image, "rb") as fh:
+            head = fh.read(512)
+            size = image_header_size(head)
+            if size is not None and size[0] * size[1] > limit:
+                raise MapFileError(
+                    f"{where}: key 'image': expected at most {limit} pixels (raise it with --max-pixels or "
+                    f"{MAX_PIXELS_ENV}), got a header claiming {size[0]} x {size[1]}"
+                )
+            data = head + fh.read()
+    except OSError as exc:
+        raise MapFileError(f"{where}: key 'image': expected a readable file, got {os_reason(exc)}") from None
     if not data:
         raise MapFileError(f"{where}: key 'image': expected a PGM, PNG or BMP image, got 0 bytes")
-    pixels = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+    if size is not None and size[0] * size[1] > _OPENCV_MAX_PIXELS:
+        raise MapFileError(
+            f"{where}: key 'image': expected at most {_OPENCV_MAX_PIXELS} pixels (OpenCV's limit), "
+            f"got {size[0]} x {size[1]}"
+        )
+    pixels = _imdecode(data)
     if pixels is None:
         raise MapFileError(
             f"{where}: key 'image': expected a PGM, PNG or BMP image, got bytes OpenCV cannot decode"
@@ -320,6 +334,60 @@ def _read_grey_alpha(
     return grey8, alpha8
 
 
+def max_pixels() -> int:
+    """The pixel limit for map images: DEFAULT_MAX_PIXELS, or the integer in VBORDERS_MAX_PIXELS."""
+    text = os.environ.get(MAX_PIXELS_ENV)
+    if text is None or not text.strip():
+        return DEFAULT_MAX_PIXELS
+    try:
+        value = int(text.strip().replace("_", ""))
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise MapFileError(f"environment variable {MAX_PIXELS_ENV}: expected a positive integer, got {show(text)}")
+    return value
+
+
+def image_header_size(head: bytes) -> tuple[int, int] | None:
+    """(width, height) claimed by a PGM/PPM/PBM, PNG or BMP header (first bytes of the file), or
+    None when the format is not recognised (OpenCV then decides)."""
+    m = _PNM_SIZE.match(head)
+    if m:
+        return int(m.group(1)), int(m.group(2))
+    if head[:8] == b"\x89PNG\r\n\x1a\n" and len(head) >= 24 and head[12:16] == b"IHDR":
+        w, h = struct.unpack(">II", head[16:24])
+        return int(w), int(h)
+    if head[:2] == b"BM" and len(head) >= 26:
+        dib = struct.unpack("<I", head[14:18])[0]
+        if dib == 12:  # BITMAPCOREHEADER: 16-bit sizes
+            w, h = struct.unpack("<HH", head[18:22])
+        else:
+            w, h = struct.unpack("<ii", head[18:26])
+        return abs(int(w)), abs(int(h))
+    return None
+
+
+def _imdecode(data: bytes) -> NDArray[Any] | None:
+    """cv2.imdecode without OpenCV's own ``[ERROR:0@…]`` log lines (our message says it all), and
+    with its exceptions (e.g. a corrupt PNG chunk) turned into None like its other failures."""
+    import cv2
+
+    logging = getattr(getattr(cv2, "utils", None), "logging", None)
+    previous = None
+    if logging is not None:
+        previous = logging.getLogLevel()
+        logging.setLogLevel(logging.LOG_LEVEL_SILENT)
+    try:
+        out: NDArray[Any] | None = cv2.imdecode(np.frombuffer(data, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+        return out
+    except cv2.error:
+        return None
+    finally:
+        if logging is not None and previous is not None:
+            logging.setLogLevel(previous)
+
+
+_PNM_SIZE = re.compile(rb"P[1-6](?:\s|#[^\n]*\n)+(\d{1,20})(?:\s|#[^\n]*\n)+(\d{1,20})")
 _PNM_SEP = rb"(?:\s|#[^\n]*\n)+"  # whitespace and comments between header fields
 _PNM_HEADER = re.compile(rb"P[2356]" + (_PNM_SEP + rb"(\d+)") * 3)
 
@@ -372,7 +440,7 @@ def save_map(
     map_mode = MapMode.parse(mode, where=f"{where}: argument 'mode'")
     for key, value in (("occupied_thresh", occupied_thresh), ("free_thresh", free_thresh)):
         if not _is_number(value):
-            raise MapFileError(f"{where}: argument '{key}': expected a number, got {value!r}")
+            raise MapFileError(f"{where}: argument '{key}': expected a number, got {show(value)}")
     occupied = float(occupied_thresh)
     free = float(free_thresh)
     _check_thresholds(where, occupied, free, kind="argument")
