@@ -272,14 +272,14 @@ def os_reason(exc: OSError) -> str:
     return _os_reason(exc)
 
 
-def resolve_path(path: str | os.PathLike[str], where: str, error: ErrorType = ConfigError) -> Path:
+def resolve_path(path: str | os.PathLike[str], what: str = "a path", error: ErrorType = ConfigError) -> Path:
     """``Path.resolve()`` that reports a symlink loop in one line (Python < 3.13 raises
     RuntimeError, later ones OSError)."""
     p = Path(path)
     try:
         return p.resolve()
     except (RuntimeError, OSError):
-        raise error(f"{where}: {p}: expected a path, got a symlink loop") from None
+        raise error(f"{p}: expected {what}, got a symlink loop") from None
 
 
 # ----------------------------------------------------------------------------- the builder

@@ -366,18 +366,24 @@ def test_nav2_mask_over_a_map_is_refused(
     assert snapshot(tmp_path) == before
 
 
-@pytest.mark.parametrize("polygon", ["5,5 6,5 6,6", "-3,-3 -1,-3 -1,-1 -3,-1", "0.01,0.01 0.02,0.01 0.02,0.02"])
+@pytest.mark.parametrize(
+    ("polygon", "why"),
+    [
+        ("5,5 6,5 6,6", "wholly outside"),
+        ("-3,-3 -1,-3 -1,-1 -3,-1", "wholly outside"),
+        ("0.01,0.01 0.02,0.01 0.02,0.02", "smaller than a cell"),
+    ],
+)
 @pytest.mark.parametrize("side", ["inside", "outside"])
-def test_polygon_wholly_outside_the_map_warns_and_writes_nothing(
-    tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str], polygon: str, side: str
+def test_polygon_wholly_outside_the_map_or_too_small_is_an_error_and_writes_nothing(
+    tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str], polygon: str, why: str, side: str
 ) -> None:
     # The last polygon is on the map but holds no cell centre (centres sit at 0.025 + k * 0.05).
     before = snapshot(tmp_path)
     rc, _, err = run(apply_args(prior_yaml, tmp_path / "out.yaml", polygon, "--keep-off", side), capsys)
-    assert rc == 0
-    assert err.startswith("warning: ")
-    assert len(err.strip().splitlines()) == 1
-    assert "lab.yaml" in err
+    assert rc == 2
+    assert_one_line_error(err, "--polygon")
+    assert why in err and "lab.yaml" in err
     assert snapshot(tmp_path) == before
 
 
@@ -386,8 +392,8 @@ def test_outside_polygon_on_an_existing_posterior_changes_nothing(
 ) -> None:
     before = snapshot(taught.parent)
     rc, _, err = run(apply_args(prior_yaml, taught, "5,5 6,5 6,6", "--keep-off", "inside"), capsys)
-    assert rc == 0
-    assert err.startswith("warning: ")
+    assert rc == 2
+    assert_one_line_error(err, "wholly outside")
     assert snapshot(taught.parent) == before
 
 

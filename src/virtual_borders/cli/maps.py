@@ -6,15 +6,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..core.border import Border, KeepOffSide
+from ..core.border import Border, KeepOffSide, check_simple, polygon_miss
 from ..core.fusion import border_cells
+from ..core.geometry import distance_to_polyline
 from ..core.grid import OccupancyGrid
 from ..errors import BorderError, ConfigError, RegistryError
 from ..io.outputs import check_outputs
@@ -92,7 +92,7 @@ def parse_polygon(text: str, arg: str = "--polygon") -> np.ndarray:
 
 def _load_prior_and_registry(out: Path, prior_path: Path | None) -> tuple[Registry, Path]:
     reg_path = registry_path_for(out)
-    if reg_path.exists():
+    if reg_path.exists() or reg_path.is_symlink():  # a dangling or looping link: say so on load
         registry = load_registry(reg_path)
         if prior_path is not None and not same_file(registry.prior, prior_path):
             raise RegistryError(
@@ -152,16 +152,15 @@ def cmd_apply(args: argparse.Namespace) -> int:
             border = Border(polygon, np.array(parse_point(args.seed, "--seed")), value=args.value, source=source)
         else:
             border = Border.with_side(polygon, KeepOffSide(args.keep_off), value=args.value, source=source)
+        check_simple(border.polygon, "border polygon")
     except BorderError as exc:
         raise BorderError(f"argument --polygon: {exc}") from None
+    if args.seed is not None and distance_to_polyline(border.seed, border.polygon) < 0.5 * prior.resolution:
+        raise BorderError(f"argument --seed: expected a point at least half a cell ({0.5 * prior.resolution:g} m) "
+                          f"from the border line, got {args.seed!r}; which side it means is ambiguous")
     border = border.replace(created=time.time())
     if border_cells(prior, border) == 0:
-        print(
-            f"warning: the polygon lies wholly outside {args.prior} (no cell centre inside it); "
-            "nothing written",
-            file=sys.stderr,
-        )
-        return 0
+        raise BorderError(f"argument --polygon: {polygon_miss(prior, border.polygon)} of {args.prior}; nothing written")
     registry = registry.add(border)
     write_posterior(registry, prior, out, reg_path, args.nav2_mask)
     added = registry.borders[-1]

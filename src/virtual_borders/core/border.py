@@ -20,7 +20,7 @@ from .geometry import (
     self_intersections,
     signed_area,
 )
-from .grid import OCCUPIED
+from .grid import OCCUPIED, OccupancyGrid
 
 # Areas below this are a recording that never left the spot, not a border (m²).
 MIN_AREA_M2 = 1e-6
@@ -123,6 +123,7 @@ class Border:
     ) -> Border:
         """A border whose seed is chosen to give ``side``: a point inside, or one just outside the bbox."""
         poly = distinct_vertices(np.asarray(polygon, dtype=np.float64))
+        check_coordinates(poly, f"border {kwargs.get('id') or '?'} polygon")  # before the bbox arithmetic
         if side is KeepOffSide.INSIDE:
             seed = interior_point(poly)
         else:
@@ -159,7 +160,7 @@ def check_simple(polygon: ArrayLike, what: str = "polygon") -> FloatArray:
 
 def _crossing_text(crossing: tuple[int, int, tuple[float, float]]) -> str:
     i, j, (x, y) = crossing
-    return f"self-intersecting: edges {i} and {j} (from vertex {i} and from vertex {j}) meet at ({x:.6g}, {y:.6g})"
+    return f"self-intersecting: segments {i} and {j} (from vertex {i} and from vertex {j}) meet at ({x:.6g}, {y:.6g})"
 
 
 def interior_point(polygon: ArrayLike) -> FloatArray:
@@ -191,3 +192,13 @@ def _crossings(p: FloatArray, y: float) -> list[float]:
     m = (a[:, 1] > y) != (b[:, 1] > y)
     xs = a[m, 0] + (y - a[m, 1]) * (b[m, 0] - a[m, 0]) / (b[m, 1] - a[m, 1])
     return sorted(float(x) for x in xs)
+
+
+def polygon_miss(grid: OccupancyGrid, polygon: ArrayLike) -> str:
+    """Why a polygon covers no cell centre of ``grid``: it lies wholly outside the map, or it is
+    smaller than a cell (it fits between cell centres). For messages; call only when it misses."""
+    uv = grid.grid_from_world(np.asarray(polygon, dtype=np.float64))
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    if hi[0] < 0 or hi[1] < 0 or lo[0] > grid.width or lo[1] > grid.height:
+        return "the polygon lies wholly outside the map"
+    return f"the polygon covers no cell centre (smaller than a cell of {grid.resolution:g} m)"

@@ -92,7 +92,8 @@ class _Reader:
         if (k[3], k[6], k[7], k[8]) != (0.0, 0.0, 0.0, 1.0):
             raise CalibrationError(f"{self._where(self._key_k)}: expected a pinhole matrix [fx 0 cx; 0 fy cy; 0 0 1]")
         fx, cx, fy, cy = k[0], k[2], k[4], k[5]
-        model = check_str(self.doc.get("distortion_model", "plumb_bob"), self._file, "distortion_model", error=CalibrationError)
+        model = self.doc.get("distortion_model", "plumb_bob")
+        model = check_str(model, self._file, "distortion_model", error=CalibrationError)
         if rectified:
             proj = self._matrix("P" if self.message else "projection_matrix", 3, 4)
             fx, cx, fy, cy = proj[0], proj[2], proj[5], proj[6]

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import os_reason, resolve_path, show
 from ..core.border import Border
 from ..core.fusion import apply_borders
 from ..core.grid import OccupancyGrid
@@ -140,7 +141,9 @@ def load_registry(path: str | os.PathLike[str]) -> Registry:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise RegistryError(f"{p}: no such registry file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except OSError as exc:
+        raise RegistryError(f"{p}: expected a readable JSON registry, got {os_reason(exc)}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise RegistryError(f"{p}: not a readable JSON registry ({exc})") from None
     if not isinstance(doc, dict):
         raise RegistryError(f"{p}: expected a JSON object, got {type(doc).__name__}")
@@ -190,7 +193,7 @@ def _border_from_json(item: Any, path: Path, index: int) -> Border:
             id=str(item["id"]),
             created=float(created),
             source=str(item.get("source", "")),
-            meta=dict(item.get("meta") or {}),
+            meta=_meta(item.get("meta"), where),
         )
     except (BorderError, TypeError, ValueError) as exc:
         raise RegistryError(f"{where}: {exc}") from None
@@ -202,9 +205,17 @@ def _border_from_json(item: Any, path: Path, index: int) -> Border:
     return border
 
 
+def _meta(value: Any, where: str) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise RegistryError(f"{where}.meta: expected an object {{...}}, got {show(value)}")
+    return dict(value)
+
+
 def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
     """True when both paths name the same file (also when neither exists yet)."""
-    pa, pb = Path(a), Path(b)
+    pa, pb = resolve_path(a), resolve_path(b)  # a symlink loop is one ConfigError line
     try:
         if pa.exists() and pb.exists():
             return os.path.samefile(pa, pb)
