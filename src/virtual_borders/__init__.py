@@ -7,8 +7,26 @@ outer layers (teaching, interfaces, sim, ros) are imported from their own subpac
 
 from __future__ import annotations
 
+import sys as _sys
+
+if _sys.argv and _sys.argv[0].endswith("vborders"):
+    # The console script imports this package before cli.main can catch Ctrl-C: until then an
+    # interrupt ends with the same one line (and the shell's status 130), not a traceback.
+    def _hook(kind: type[BaseException], exc: BaseException, tb: object, _default: object = _sys.excepthook) -> None:
+        if issubclass(kind, KeyboardInterrupt):
+            _sys.stderr.write("error: interrupted\n")
+        else:
+            _default(kind, exc, tb)  # type: ignore[operator]
+
+    _sys.excepthook = _hook
+
 import importlib
-from typing import TYPE_CHECKING, Any
+
+# Not imported from typing: the command line imports this package before it can catch Ctrl-C,
+# and typing (with collections, re) is three quarters of that window.
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from typing import Any
 
 __version__ = "0.1.0"
 

@@ -219,3 +219,46 @@ def test_border_is_frozen() -> None:
     b = Border(SQUARE, seed=pt(1.0, 0.5))
     with pytest.raises(AttributeError):
         b.value = 5  # type: ignore[misc]
+
+
+# ---------------------------------------------------------------- numbers and self-crossings
+
+import warnings  # noqa: E402
+
+from virtual_borders.core.border import check_simple  # noqa: E402
+
+
+@pytest.mark.parametrize("big", [1e300, -1e300, 1e308, -1e308, 2e6])
+def test_huge_coordinates_are_one_error_without_numpy_warnings(big: float) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # an overflow RuntimeWarning would fail the test
+        with pytest.raises(BorderError, match=r"polygon: expected coordinates within ±1e\+06 m"):
+            Border(np.array([[big, 0.0], [1.0, 1.0], [1.0, 0.0]]), seed=pt(0.9, 0.5))
+        with pytest.raises(BorderError, match="within ±1e"):
+            Border.with_side(np.array([[big, 0.0], [1.0, 1.0], [-big, 0.0]]), KeepOffSide.OUTSIDE)
+        with pytest.raises(BorderError, match="seed: expected coordinates within"):
+            Border(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), seed=pt(big, 0.0))
+
+
+@pytest.mark.parametrize("value", [True, False, 50.0, "50", np.bool_(True)])
+def test_value_must_be_an_integer(value: object) -> None:
+    with pytest.raises(BorderError, match="value: expected an integer in 1..100"):
+        Border(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), seed=pt(0.9, 0.5), value=value)  # type: ignore[arg-type]
+    assert Border(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), seed=pt(0.9, 0.5), value=np.int64(40)).value == 40
+
+
+def test_symmetric_bow_tie_is_reported_as_self_intersecting_not_zero_area() -> None:
+    bow = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]])  # signed area exactly 0
+    with pytest.raises(BorderError) as info:
+        Border(bow, seed=pt(1.5, 1.0), id="b7")
+    msg = str(info.value)
+    assert "self-intersecting" in msg and "segments 0 and 2" in msg and "(1, 1)" in msg
+    assert "area" not in msg
+
+
+def test_check_simple_names_the_crossing_of_an_asymmetric_bow_tie() -> None:
+    bow = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 3.0]])
+    Border(bow, seed=pt(1.8, 1.0))  # a Border may cross itself (taught paths do); apply may not
+    with pytest.raises(BorderError, match=r"segments 0 and 2 .* meet at \(1.2, 1.2\)"):
+        check_simple(bow)
+    assert check_simple([[0, 0], [1, 0], [1, 1]]).shape == (3, 2)

@@ -264,3 +264,87 @@ def test_closed_simplify_does_not_depend_on_the_starting_vertex() -> None:
     want = as_set(simplify(p, 0.05))
     for k in (7, 13, 30):
         assert as_set(simplify(np.roll(p, k, axis=0), 0.05)) == want
+
+
+# ------------------------------------------------------------------ simplicity and distances
+
+from itertools import combinations  # noqa: E402
+
+from virtual_borders.core.geometry import (  # noqa: E402
+    distance_to_polyline,
+    self_intersections,
+)
+
+
+def brute_force_crossings(poly: NDArray[np.float64]) -> set[tuple[int, int]]:
+    """Every edge pair tested exactly (rational-free but exact for small integer coordinates)."""
+
+    def orient(p: NDArray[np.float64], q: NDArray[np.float64], r: NDArray[np.float64]) -> float:
+        return float(np.sign((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])))
+
+    def on(p: NDArray[np.float64], q: NDArray[np.float64], r: NDArray[np.float64]) -> bool:
+        return bool(min(p[0], q[0]) <= r[0] <= max(p[0], q[0]) and min(p[1], q[1]) <= r[1] <= max(p[1], q[1]))
+
+    n = len(poly)
+    out = set()
+    for i, j in combinations(range(n), 2):
+        a, b, c, d = poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]
+        if j == i + 1 or (i == 0 and j == n - 1):
+            d1, d2 = b - a, d - c
+            if d1[0] * d2[1] - d1[1] * d2[0] == 0 and d1 @ d2 < 0:
+                out.add((i, j))
+            continue
+        o1, o2, o3, o4 = orient(a, b, c), orient(a, b, d), orient(c, d, a), orient(c, d, b)
+        if (o1 * o2 < 0 and o3 * o4 < 0) or (o1 == 0 and on(a, b, c)) or (o2 == 0 and on(a, b, d)) \
+                or (o3 == 0 and on(c, d, a)) or (o4 == 0 and on(c, d, b)):
+            out.add((i, j))
+    return out
+
+
+def test_asymmetric_bow_tie_names_the_crossing() -> None:
+    # The lobes do not cancel: the signed area is -0.15 m², so an area test alone accepts it.
+    bow = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 3.0]])
+    assert abs(signed_area(bow)) > 0.1
+    assert self_intersections(bow) == [(0, 2, (1.2, 1.2))]
+
+
+def test_simple_polygons_have_no_crossings() -> None:
+    assert self_intersections([[0, 0], [1, 0], [1, 1], [0, 1]]) == []
+    assert self_intersections([[0, 0], [1, 0], [0.5, 1]]) == []
+    assert self_intersections([[0, 0], [1, 0], [1, 0], [1, 1], [0, 0]]) == []  # duplicates and closing vertex
+
+
+def test_touching_vertex_and_fold_back_count() -> None:
+    # Vertex 3 touches edge 0; the second polygon doubles back along its first edge.
+    assert [c[:2] for c in self_intersections([[0, 0], [4, 0], [4, 4], [2, 0], [0, 4]])] == [(0, 2), (0, 3)]
+    assert (0, 1) in [c[:2] for c in self_intersections([[0, 0], [2, 0], [1, 0], [1, 1]])]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 5), st.integers(0, 5)), min_size=3, max_size=9))
+def test_self_intersections_match_brute_force(points: list[tuple[int, int]]) -> None:
+    poly = distinct_vertices(np.array(points, dtype=float))
+    if len(poly) < 3:
+        return
+    assert {c[:2] for c in self_intersections(poly)} == brute_force_crossings(poly)
+
+
+def test_self_intersections_on_20000_vertices() -> None:
+    t = np.linspace(0.0, 2.0 * np.pi, 20_000, endpoint=False)
+    r = 10.0 + 0.5 * np.sin(7 * t)
+    ring = np.column_stack([r * np.cos(t), r * np.sin(t)])
+    assert self_intersections(ring) == []
+    # Swap two far-apart vertices: exactly the four edges at them now cross others.
+    tangled = ring.copy()
+    tangled[[100, 10_100]] = tangled[[10_100, 100]]
+    found = self_intersections(tangled)
+    assert found and all(i in (99, 100, 10_099, 10_100) or j in (99, 100, 10_099, 10_100) for i, j, _ in found)
+    assert len(self_intersections(tangled, limit=1)) == 1
+
+
+def test_distance_to_polyline() -> None:
+    square = [[0, 0], [2, 0], [2, 2], [0, 2]]
+    assert distance_to_polyline([1, 0], square) == 0.0
+    assert distance_to_polyline([1, 0.5], square) == pytest.approx(0.5)
+    assert distance_to_polyline([-1, 1], square) == pytest.approx(1.0)
+    assert distance_to_polyline([1, -1], [[0, 0], [2, 0], [2, 2]], closed=False) == pytest.approx(1.0)

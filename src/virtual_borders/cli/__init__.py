@@ -8,8 +8,8 @@ around everything, and the console script's entry point is ``main`` itself."""
 from __future__ import annotations
 
 import sys
-from typing import TYPE_CHECKING
 
+TYPE_CHECKING = False  # typing itself is imported inside main, where Ctrl-C is caught
 if TYPE_CHECKING:  # argparse and typing helpers are imported inside main, where Ctrl-C is caught
     import argparse
     from collections.abc import Sequence
