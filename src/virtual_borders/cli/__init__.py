@@ -86,14 +86,33 @@ def _positive_int(text: str) -> int:
     return value
 
 
+_interrupt_seen = False
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    # Python's own handler, plus a note: C code that imports a module (numpy's
+    # PyCapsule_Import of datetime) can turn the KeyboardInterrupt into an ImportError.
+    global _interrupt_seen
+    _interrupt_seen = True
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     try:
         return _main(argv)
     except KeyboardInterrupt:
         return _interrupted()
+    except Exception:
+        if _interrupt_seen:  # whatever the interrupt turned into on its way up
+            return _interrupted()
+        raise
 
 
 def _main(argv: Sequence[str] | None) -> int:
+    import signal
+
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _on_sigint)
     import os
 
     # OpenCV writes its own "[ERROR:0@…]" lines to stderr before our one-line error; it reads
