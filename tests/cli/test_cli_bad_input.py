@@ -88,10 +88,15 @@ def test_max_pixels_flag_before_or_after_the_command(prior: Path, capsys: pytest
 
 
 def test_map_yaml_alias_bomb(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Six levels: 9⁶ values once expanded. Unchecked, the 'origin' message alone is megabytes
+    # long (a bigger bomb hangs); here it is refused from the node graph before construction.
     lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
-    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 9)]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, 6)]
     y = tmp_path / "bomb.yaml"
-    y.write_text("\n".join(lines) + "\nimage: [*a8]\n")
+    y.write_text(
+        "\n".join(lines) + "\nimage: m.pgm\nresolution: 0.05\norigin: *a5\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     one_line_error(["info", str(y)], capsys, "bomb.yaml", "alias")
 
 
