@@ -405,6 +405,12 @@ def kills(work: Path, runs: int, rng: random.Random) -> tuple[int, int, int, int
     return runs, killed, mixed, leftovers
 
 
+def _default_sigint() -> None:
+    # A background job of a non-interactive shell starts with SIGINT ignored, and Python then
+    # keeps it ignored: give the child the disposition a terminal user's command has.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def sigints(work: Path, runs: int, rng: random.Random) -> tuple[int, int, int, int, int]:
     """(runs, interrupted, tracebacks from our code, bad endings, CPython start-up reports)."""
     folder = work / "sigint"
@@ -420,6 +426,7 @@ def sigints(work: Path, runs: int, rng: random.Random) -> tuple[int, int, int, i
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            preexec_fn=_default_sigint,
         )
         time.sleep(rng.uniform(0.0, t))
         p.send_signal(signal.SIGINT)

@@ -46,7 +46,7 @@ def one_line_error(argv: list[str], capsys: pytest.CaptureFixture[str], *names: 
         rc = main([str(a) for a in argv])
     except SystemExit as exc:  # argparse's own refusals exit from parse_args (one line, 2)
         rc = exc.code  # type: ignore[assignment]
-    out, err = capsys.readouterr()
+    _, err = capsys.readouterr()
     lines = err.strip().splitlines()
     assert rc == 2, (rc, err)
     assert len(lines) == 1 and lines[0].startswith("error: "), err
@@ -138,7 +138,9 @@ def test_asymmetric_bow_tie_is_refused_naming_the_crossing(
     assert snapshot(tmp_path) == before
 
 
-def test_symmetric_bow_tie_is_not_called_zero_area(tmp_path: Path, prior: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_symmetric_bow_tie_is_not_called_zero_area(
+    tmp_path: Path, prior: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     line = one_line_error(apply(prior, tmp_path / "out.yaml", "0,0 1,1 1,0 0,1"), capsys, "self-intersecting")
     assert "area" not in line
 
@@ -156,7 +158,9 @@ def test_seed_on_the_border_line(tmp_path: Path, prior: Path, capsys: pytest.Cap
 def test_value_must_be_an_integer_in_range(
     tmp_path: Path, prior: Path, capsys: pytest.CaptureFixture[str], value: str
 ) -> None:
-    one_line_error(apply(prior, tmp_path / "out.yaml", SQUARE, "--keep-off", "inside", "--value", value), capsys, "--value")
+    one_line_error(
+        apply(prior, tmp_path / "out.yaml", SQUARE, "--keep-off", "inside", "--value", value), capsys, "--value"
+    )
 
 
 @pytest.mark.parametrize(
@@ -208,10 +212,22 @@ def test_ctrl_c_at_random_moments_of_start_up(tmp_path: Path, prior: Path) -> No
     outcomes = []
     for k in range(20):
         p = subprocess.Popen(
-            [*vborders(), "apply", str(prior), "--polygon", SQUARE, "--keep-off", "inside", "-o", str(tmp_path / f"o{k}.yaml")],
+            [
+                *vborders(),
+                "apply",
+                str(prior),
+                "--polygon",
+                SQUARE,
+                "--keep-off",
+                "inside",
+                "-o",
+                str(tmp_path / f"o{k}.yaml"),
+            ],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,
+            # As from a terminal: a background job of a non-interactive shell ignores SIGINT.
+            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         )
         time.sleep(rng.uniform(0.02, 0.6))
         p.send_signal(signal.SIGINT)
@@ -224,3 +240,4 @@ def test_ctrl_c_at_random_moments_of_start_up(tmp_path: Path, prior: Path) -> No
             assert err == "error: interrupted\n", err
         else:
             assert p.returncode in (0, -signal.SIGINT), (p.returncode, err)
+    assert any(rc != 0 for rc in outcomes)  # the signals did arrive

@@ -242,7 +242,7 @@ def test_huge_coordinates_are_one_error_without_numpy_warnings(big: float) -> No
 
 @pytest.mark.parametrize("value", [True, False, 50.0, "50", np.bool_(True)])
 def test_value_must_be_an_integer(value: object) -> None:
-    with pytest.raises(BorderError, match="value: expected an integer in 1..100"):
+    with pytest.raises(BorderError, match=r"value: expected an integer in 1\.\.100"):
         Border(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), seed=pt(0.9, 0.5), value=value)  # type: ignore[arg-type]
     assert Border(np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]), seed=pt(0.9, 0.5), value=np.int64(40)).value == 40
 

@@ -99,7 +99,8 @@ def test_distortion_model_defaults_to_plumb_bob(tmp_path: Path) -> None:
         ({"camera_matrix": {"rows": 3, "cols": 3, "data": [1, 2, 3]}}, "expected 9 numbers, got 3"),
         ({"camera_matrix": {"rows": 2, "cols": 3, "data": [1] * 6}}, "expected 3x3, got 2x3"),
         ({"camera_matrix": [1, 0, 0]}, "expected a mapping with rows, cols, data"),
-        ({"camera_matrix": {"rows": 3, "cols": 3, "data": [500, 0, 320, 0, 500, 240, 0, 0, "x"]}}, r"data\[8\]': expected a finite number"),
+        ({"camera_matrix": {"rows": 3, "cols": 3, "data": [500, 0, 320, 0, 500, 240, 0, 0, "x"]}},
+         r"data\[8\]': expected a finite number"),
         ({"camera_matrix": {"rows": 3, "cols": 3, "data": [500, 1, 320, 0, 500, 240, 0, 0, 1]}}, "zero skew"),
         ({"camera_matrix": {"rows": 3, "cols": 3, "data": [-5, 0, 320, 0, 500, 240, 0, 0, 1]}}, "fx > 0"),
         ({"camera_matrix": {"rows": 3, "cols": 3, "data": [5, 0, 320, 0, 500, 240, 0, 1, 1]}}, "pinhole matrix"),
@@ -113,7 +114,7 @@ def test_bad_values_are_named(tmp_path: Path, edit: dict[str, object], match: st
 
 
 def test_unreadable_and_malformed_files(tmp_path: Path) -> None:
-    with pytest.raises(CalibrationError, match=r"nope\.yaml: expected a camera calibration YAML file, got no such file"):
+    with pytest.raises(CalibrationError, match=r"nope\.yaml: expected a camera calibration YAML file, got no such"):
         load_camera_info(tmp_path / "nope.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("image_width: [640\n")

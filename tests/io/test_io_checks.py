@@ -35,7 +35,7 @@ def test_numbers() -> None:
             check_number(bad, "f.yaml", "a")
     with pytest.raises(ConfigError, match="> 0, got 0"):
         check_positive(0, "f.yaml", "a")
-    with pytest.raises(ConfigError, match=">= 0 and <= 1, got 1.5"):
+    with pytest.raises(ConfigError, match=r">= 0 and <= 1, got 1\.5"):
         check_number(1.5, "f.yaml", "a", minimum=0, maximum=1)
     with pytest.raises(MapFileError):
         check_number("x", "f.yaml", "a", error=MapFileError)
@@ -46,7 +46,7 @@ def test_integers_refuse_bools_and_floats() -> None:
     for bad in (True, False, 1.0, "1", np.bool_(True)):
         with pytest.raises(ConfigError, match="key 'n': expected an integer"):
             check_int(bad, "f", "n")
-    with pytest.raises(ConfigError, match="an integer in 1..100, got 0"):
+    with pytest.raises(ConfigError, match=r"an integer in 1\.\.100, got 0"):
         check_int(0, "f", "n", minimum=1, maximum=100)
     assert check_bool(True, "f", "b") is True
     with pytest.raises(ConfigError, match="true or false, got 1"):
@@ -79,8 +79,11 @@ def test_points_are_finite_and_in_range() -> None:
 def test_mapping_lists_known_keys_and_hints() -> None:
     with pytest.raises(ConfigError) as info:
         check_mapping({"sped": 1}, "f.yaml", "robot", known=("speed", "rate"))
-    assert str(info.value) == "f.yaml: unknown key 'robot.sped' (did you mean 'robot.speed'?); expected one of: speed, rate"
-    with pytest.raises(ConfigError, match="key 'robot.rate': expected a value, got no such key"):
+    assert (
+        str(info.value)
+        == "f.yaml: unknown key 'robot.sped' (did you mean 'robot.speed'?); expected one of: speed, rate"
+    )
+    with pytest.raises(ConfigError, match=r"key 'robot\.rate': expected a value, got no such key"):
         check_mapping({}, "f.yaml", "robot", known=("speed", "rate"), required=("rate",))
     with pytest.raises(ConfigError, match="expected a mapping, got 5"):
         check_mapping(5, "f.yaml", "robot")

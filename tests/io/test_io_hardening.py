@@ -28,7 +28,9 @@ from virtual_borders.io.mapfile import (
 from virtual_borders.io.registry import load_registry, same_file
 from virtual_borders.io.yamlio import load_yaml_bytes, load_yaml_file
 
-MAP_YAML = "image: {image}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+MAP_YAML = (
+    "image: {image}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+)
 
 
 def alias_bomb(levels: int = 9, width: int = 9) -> str:
@@ -158,7 +160,7 @@ def test_corrupt_image_prints_no_opencv_log_line(tmp_path: Path) -> None:
     # OpenCV logs "[ERROR:0@…] … imdecode_" to the process's stderr (C level, so run a child).
     import cv2
 
-    ok, buf = cv2.imencode(".pgm", np.zeros((40, 40), dtype=np.uint8))
+    _, buf = cv2.imencode(".pgm", np.zeros((40, 40), dtype=np.uint8))
     (tmp_path / "m.pgm").write_bytes(buf.tobytes()[:60])
     y = tmp_path / "m.yaml"
     y.write_text(MAP_YAML.format(image="m.pgm"))
@@ -210,7 +212,10 @@ def test_symlink_loop_calibration_registry_and_paths(loop: Path) -> None:
 
 def test_camera_info_dump_without_k_names_k(tmp_path: Path) -> None:
     p = tmp_path / "info.yaml"
-    p.write_text("width: 640\nheight: 480\ndistortion_model: plumb_bob\nD: [0, 0, 0, 0, 0]\nP: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]\n")
+    p.write_text(
+        "width: 640\nheight: 480\ndistortion_model: plumb_bob\nD: [0, 0, 0, 0, 0]\n"
+        "P: [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0]\n"
+    )
     with pytest.raises(CalibrationError, match="missing key 'K'") as info:
         load_camera_info(p)
     assert "image_width" not in str(info.value)
