@@ -10,9 +10,17 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..checks import MAX_COORDINATE_M, show
 from ..errors import BorderError
-from .geometry import FloatArray, distinct_vertices, perimeter, point_in_polygon, signed_area
-from .grid import OCCUPIED
+from .geometry import (
+    FloatArray,
+    distinct_vertices,
+    perimeter,
+    point_in_polygon,
+    self_intersections,
+    signed_area,
+)
+from .grid import OCCUPIED, OccupancyGrid
 
 # Areas below this are a recording that never left the spot, not a border (m²).
 MIN_AREA_M2 = 1e-6
@@ -59,21 +67,30 @@ class Border:
             raise BorderError(f"border {self.id or '?'} polygon: expected shape (N, 2), got {poly.shape}")
         if seed.shape != (2,):
             raise BorderError(f"border {self.id or '?'} seed: expected 2 numbers, got {seed.shape[0]}")
-        if not (np.all(np.isfinite(poly)) and np.all(np.isfinite(seed))):
-            raise BorderError(f"border {self.id or '?'}: polygon and seed must be finite numbers")
+        name = f"border {self.id or '?'}"
+        check_coordinates(poly, f"{name} polygon")
+        check_coordinates(seed.reshape(1, 2), f"{name} seed")
         poly = distinct_vertices(poly)
-        if len(np.unique(poly, axis=0)) < 3:
-            n = len(np.unique(poly, axis=0))
-            raise BorderError(f"border {self.id or '?'} polygon: expected at least 3 distinct points, got {n}")
-        if abs(signed_area(poly)) < MIN_AREA_M2:
-            area = signed_area(poly)
-            raise BorderError(f"border {self.id or '?'} polygon: expected a non-zero area, got {area:.3g} m²")
-        if not (isinstance(self.value, (int, np.integer)) and 1 <= int(self.value) <= 100):
-            raise BorderError(f"border {self.id or '?'} value: expected an integer in 1..100, got {self.value!r}")
+        n = len(np.unique(poly, axis=0))
+        if n < 3:
+            raise BorderError(f"{name} polygon: expected at least 3 distinct points, got {n}")
+        area = signed_area(poly)
+        if abs(area) < MIN_AREA_M2:
+            # A bow-tie's lobes cancel in the signed area: say what is really wrong with it.
+            # (Points all on one line fold back onto themselves too; "no area" says that better.)
+            collinear = np.linalg.matrix_rank(poly - poly[0], tol=1e-9 * float(np.ptp(poly)) + 1e-300) < 2
+            crossing = [] if collinear else self_intersections(poly, limit=1)
+            if crossing:
+                raise BorderError(f"{name} polygon: {_crossing_text(crossing[0])}; expected a simple polygon")
+            raise BorderError(f"{name} polygon: expected a non-zero area, got {area:.3g} m²")
+        if isinstance(self.value, (bool, np.bool_)) or not isinstance(self.value, (int, np.integer)):
+            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
+        if not 1 <= int(self.value) <= 100:
+            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
         if not isinstance(self.enabled, bool):
-            raise BorderError(f"border {self.id or '?'} enabled: expected true or false, got {self.enabled!r}")
+            raise BorderError(f"{name} enabled: expected true or false, got {self.enabled!r}")
         if not isinstance(self.label, str):
-            raise BorderError(f"border {self.id or '?'} label: expected a string, got {self.label!r}")
+            raise BorderError(f"{name} label: expected a string, got {self.label!r}")
         poly.flags.writeable = False
         seed.flags.writeable = False
         object.__setattr__(self, "polygon", poly)
@@ -118,6 +135,7 @@ class Border:
     ) -> Border:
         """A border whose seed is chosen to give ``side``: a point inside, or one just outside the bbox."""
         poly = distinct_vertices(np.asarray(polygon, dtype=np.float64))
+        check_coordinates(poly, f"border {kwargs.get('id') or '?'} polygon")  # before the bbox arithmetic
         if side is KeepOffSide.INSIDE:
             seed = interior_point(poly)
         else:
@@ -125,6 +143,36 @@ class Border:
             span = float(np.max(poly.max(axis=0) - lo))
             seed = lo - max(1e-3, 0.01 * span)
         return cls(polygon=poly, seed=seed, **kwargs)
+
+
+def check_coordinates(points: FloatArray, what: str) -> None:
+    """Refuse non-finite coordinates and any beyond ±MAX_COORDINATE_M, before arithmetic on them
+    can overflow (1e300² is inf; float -> cell index of 1e308 raises OverflowError)."""
+    finite = np.isfinite(points)
+    if not finite.all():
+        k = int(np.flatnonzero(~finite.all(axis=1))[0])
+        raise BorderError(f"{what}: expected finite numbers, got point {k} = {show(points[k].tolist())}")
+    big = np.abs(points) > MAX_COORDINATE_M
+    if big.any():
+        k = int(np.flatnonzero(big.any(axis=1))[0])
+        raise BorderError(
+            f"{what}: expected coordinates within ±{MAX_COORDINATE_M:g} m, got point {k} = {show(points[k].tolist())}"
+        )
+
+
+def check_simple(polygon: ArrayLike, what: str = "polygon") -> FloatArray:
+    """The polygon's distinct vertices if it is simple (no edge touches or crosses another);
+    else BorderError naming the first crossing: which edges, and where."""
+    p = distinct_vertices(np.asarray(polygon, dtype=np.float64))
+    crossing = self_intersections(p, limit=1)
+    if crossing:
+        raise BorderError(f"{what}: {_crossing_text(crossing[0])}; expected a simple polygon")
+    return p
+
+
+def _crossing_text(crossing: tuple[int, int, tuple[float, float]]) -> str:
+    i, j, (x, y) = crossing
+    return f"self-intersecting: segments {i} and {j} (from vertex {i} and from vertex {j}) meet at ({x:.6g}, {y:.6g})"
 
 
 def interior_point(polygon: ArrayLike) -> FloatArray:
@@ -156,3 +204,13 @@ def _crossings(p: FloatArray, y: float) -> list[float]:
     m = (a[:, 1] > y) != (b[:, 1] > y)
     xs = a[m, 0] + (y - a[m, 1]) * (b[m, 0] - a[m, 0]) / (b[m, 1] - a[m, 1])
     return sorted(float(x) for x in xs)
+
+
+def polygon_miss(grid: OccupancyGrid, polygon: ArrayLike) -> str:
+    """Why a polygon covers no cell centre of ``grid``: it lies wholly outside the map, or it is
+    smaller than a cell (it fits between cell centres). For messages; call only when it misses."""
+    uv = grid.grid_from_world(np.asarray(polygon, dtype=np.float64))
+    lo, hi = uv.min(axis=0), uv.max(axis=0)
+    if hi[0] < 0 or hi[1] < 0 or lo[0] > grid.width or lo[1] > grid.height:
+        return "the polygon lies wholly outside the map"
+    return f"the polygon covers no cell centre (smaller than a cell of {grid.resolution:g} m)"

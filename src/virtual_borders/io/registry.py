@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import os_reason, resolve_path, show
 from ..core.fusion import apply_borders
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder, spec, spec_of
@@ -210,7 +211,9 @@ def load_registry(path: str | os.PathLike[str]) -> Registry:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise RegistryError(f"{p}: no such registry file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+    except OSError as exc:
+        raise RegistryError(f"{p}: expected a readable JSON registry, got {os_reason(exc)}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise RegistryError(f"{p}: not a readable JSON registry ({exc})") from None
     if not isinstance(doc, dict):
         raise RegistryError(f"{p}: expected a JSON object, got {type(doc).__name__}")
@@ -278,9 +281,7 @@ def _border_from_json(item: Any, path: Path, index: int) -> TaughtBorder:
     created = item.get("created", 0.0)
     if isinstance(created, bool) or not isinstance(created, (int, float)) or not math.isfinite(created):
         raise RegistryError(f"{where}.created: expected seconds since the epoch, got {created!r}")
-    meta = item.get("meta") or {}
-    if not isinstance(meta, dict):
-        raise RegistryError(f"{where}.meta: expected an object, got {type(meta).__name__} {meta!r}")
+    meta = _meta(item.get("meta"), where)
     value = item.get("value", 100)
     if isinstance(value, bool) or not isinstance(value, int):
         raise RegistryError(f"{where}.value: expected an integer in 1..100, got {value!r}")
@@ -315,9 +316,17 @@ def _border_from_json(item: Any, path: Path, index: int) -> TaughtBorder:
 _KEYED = re.compile(r"[a-z_]+: ")
 
 
+def _meta(value: Any, where: str) -> dict[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise RegistryError(f"{where}.meta: expected an object {{...}}, got {show(value)}")
+    return dict(value)
+
+
 def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
     """True when both paths name the same file (also when neither exists yet)."""
-    pa, pb = Path(a), Path(b)
+    pa, pb = resolve_path(a), resolve_path(b)  # a symlink loop is one ConfigError line
     try:
         if pa.exists() and pb.exists():
             return os.path.samefile(pa, pb)

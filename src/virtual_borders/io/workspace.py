@@ -347,7 +347,8 @@ class Workspace:
         map_yaml = Path(map_yaml).expanduser()
         if out is None:
             reg_path = registry_path_for(map_yaml)
-            if not reg_path.exists():
+            # A dangling or looping link goes on to load_registry, which names it.
+            if not (reg_path.exists() or reg_path.is_symlink()):
                 raise RegistryError(f"{reg_path}: no registry beside {map_yaml} (was it written by vborders?)")
             paths = BundlePaths.for_posterior(map_yaml, keepout)
             registry = _read_registry(paths, lock_timeout_s)
@@ -359,7 +360,7 @@ class Workspace:
                 raise RegistryError(f"{arg}: {out} is the prior map; the prior is never overwritten")
             paths = BundlePaths.for_posterior(out, keepout)
             prior_path = map_yaml
-            if paths.registry.exists():
+            if paths.registry.exists() or paths.registry.is_symlink():
                 registry = _read_registry(paths, lock_timeout_s)
                 if not same_file(registry.prior, map_yaml):
                     raise RegistryError(
