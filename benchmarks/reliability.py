@@ -113,6 +113,7 @@ class Case:
     name: str
     setup: Callable[[Path, Path], list[str]]  # (folder, prior) -> argv after `vborders`
     note: str = ""
+    expect: str = ""  # the error line must say this (the cause, not a symptom)
 
 
 def _apply(prior: Path, out: Path, polygon: str, *side: str) -> list[str]:
@@ -198,16 +199,24 @@ def _camera_info_without_k(folder: Path, prior: Path) -> list[str]:
 
 def _bad_scenario(folder: Path, prior: Path) -> list[str]:
     s = folder / "bad_scenario.yaml"
-    s.write_text("map: lab\nborder: [[0, 0], [1, 0]]\nkeep_off: inside\nstart_pose: [0, 0, 0]\n")
+    s.write_text("map: missing.yaml\nborder: [[0, 0], [1, 0], [1, 1]]\nkeep_off: inside\nstart_pose: [0, 0, 0]\n")
     return ["simulate", str(s), "--out", str(folder / "sim_out")]
 
 
 CASES = [
-    Case("asymmetric bow-tie polygon", lambda f, p: _apply(p, f / "post.yaml", "0,0 2,2 2,0 0,3")),
-    Case("seed exactly on the border line", lambda f, p: _apply(p, f / "post.yaml", SQUARE, "--seed", "0.5,0")),
+    Case(
+        "asymmetric bow-tie polygon",
+        lambda f, p: _apply(p, f / "post.yaml", "0,0 2,2 2,0 0,3"),
+        expect="self-intersecting",
+    ),
+    Case(
+        "seed exactly on the border line",
+        lambda f, p: _apply(p, f / "post.yaml", SQUARE, "--seed", "0.5,0"),
+        expect="--seed",
+    ),
     Case("registry's prior edited to another map", _prior_edited, "prior identity: integrator's workspace"),
     Case('registry "value": true', lambda f, p: _registry_edit(f, p, value=True)),
-    Case("registry meta: 5", lambda f, p: _registry_edit(f, p, meta=5)),
+    Case("registry meta: 5", lambda f, p: _registry_edit(f, p, meta=5), expect="expected an object"),
     Case("±1e300 coordinates", lambda f, p: _apply(p, f / "post.yaml", "1e300,0 1,1 -1e300,0")),
     Case(
         "±1e308 coordinates", lambda f, p: _apply(p, f / "post.yaml", "1e308,0 1,1 -1e308,0", "--keep-off", "outside")
@@ -216,22 +225,35 @@ CASES = [
         "PGM header claiming 100000 x 100000",
         lambda f, p: ["info", str(_map_with(f, "huge.pgm", b"P5\n100000 100000\n255\n"))],
     ),
-    Case("symlink loop (prior)", lambda f, p: _apply(_symlink_loop(f, "loop.yaml"), f / "post.yaml", SQUARE)),
-    Case("symlink loop (map image)", lambda f, p: ["info", str(_loop_image(f))]),
+    Case(
+        "symlink loop (prior)",
+        lambda f, p: _apply(_symlink_loop(f, "loop.yaml"), f / "post.yaml", SQUARE),
+        expect="symlink loop",
+    ),
+    Case("symlink loop (map image)", lambda f, p: ["info", str(_loop_image(f))], expect="symlink loop"),
     Case(
         "YAML alias bomb (9 levels)",
         lambda f, p: ["info", str(_write(f / "bomb.yaml", alias_bomb(9) + "image: [*a8]\n"))],
+        expect="alias",
     ),
-    Case("YAML alias bomb (6 levels, in origin)", lambda f, p: ["info", str(_small_bomb(f))]),
-    Case("polygon wholly outside the map", lambda f, p: _apply(p, f / "post.yaml", "500,500 501,500 501,501")),
-    Case("polygon smaller than a cell", lambda f, p: _apply(p, f / "post.yaml", "0.01,0.01 0.02,0.01 0.02,0.02")),
+    Case("YAML alias bomb (6 levels, in origin)", lambda f, p: ["info", str(_small_bomb(f))], expect="alias"),
+    Case(
+        "polygon wholly outside the map",
+        lambda f, p: _apply(p, f / "post.yaml", "500,500 501,500 501,501"),
+        expect="wholly outside",
+    ),
+    Case(
+        "polygon smaller than a cell",
+        lambda f, p: _apply(p, f / "post.yaml", "0.01,0.01 0.02,0.01 0.02,0.02"),
+        expect="smaller than a cell",
+    ),
     Case("corrupt image (OpenCV log lines)", _corrupt_image),
-    Case("CameraInfo file without K", _camera_info_without_k, "library call: no vborders command reads it"),
+    Case("CameraInfo file without K", _camera_info_without_k, "library call: no vborders command reads it", "'K'"),
     Case("-o in a read-only folder, mask elsewhere", _readonly_out),
     Case("post.pgm replaced by a directory", _posterior_image_is_a_dir),
     Case("immutable registry (chattr +i)", lambda f, p: _immutable(f, p, "registry")),
     Case("immutable posterior YAML (chattr +i)", lambda f, p: _immutable(f, p, "yaml")),
-    Case("simulate --out on a bad scenario", _bad_scenario),
+    Case("simulate --out on a scenario whose map is missing", _bad_scenario, "cli/sim.py: another helper's"),
 ]
 
 
@@ -294,6 +316,8 @@ def bad_input(work: Path) -> list[tuple[str, str, str]]:
             problems.append(f"{len(err)} bytes of stderr")
         if before != after:
             problems.append("folder changed")
+        if case.expect and rc is not None and not (lines and case.expect in lines[-1]):
+            problems.append(f"does not say {case.expect!r}")
         verdict = "ok" if not problems else "FAIL: " + ", ".join(problems)
         shown = (lines[-1] if lines else "").replace(str(folder), "…")
         shown = shown if len(shown) <= 150 else shown[:147] + "..."
