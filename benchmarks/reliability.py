@@ -11,8 +11,8 @@ Every case runs the real command as a subprocess in a fresh folder and is judged
   is the record), or the registry cannot be read; leftover ``.tmp`` files are counted too;
 * SIGINT: Ctrl-C at a random moment of start-up and work; a run fails when it prints a
   traceback from our code, or exits 130 without ending in ``error: interrupted``. Signals that
-  land while CPython itself is still initialising ("Fatal Python error: init_…", before any line
-  of ours runs) are counted in their own column.
+  land before the first line of the package runs (CPython's "Fatal Python error: init_…", or the
+  console script's import statement with no frame of ours) are counted in their own column.
 
 Prints a markdown table. Run: ``.venv/bin/python benchmarks/reliability.py`` (about 3 minutes;
 ``--runs 5`` for a quick look). Exit code 0 whatever the results: this measures, it does not gate.
@@ -458,8 +458,11 @@ def sigints(work: Path, runs: int, rng: random.Random) -> tuple[int, int, int, i
         if p.returncode == 0:
             continue
         interrupted += 1
-        if err.startswith("Fatal Python error: init_"):
-            startup += 1
+        frames = [ln for ln in err.splitlines() if ln.strip().startswith('File "')]
+        if err.startswith("Fatal Python error: init_") or (
+            "Traceback" in err and not any("/virtual_borders/" in ln for ln in frames)
+        ):
+            startup += 1  # before the first line of the package ran
         elif "Traceback" in err:
             tracebacks += 1
         elif not (
@@ -509,7 +512,7 @@ def main() -> int:
         )
         print(
             f"| SIGINT during start-up and work | {s_runs} | {interrupted} interrupted; {tbs} tracebacks; "
-            f"{bad} other endings; {startup} in CPython's own start-up |"
+            f"{bad} other endings; {startup} before our first line ran |"
         )
     return 0
 

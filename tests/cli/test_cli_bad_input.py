@@ -201,13 +201,23 @@ def test_corrupt_image_gives_only_our_line(tmp_path: Path, prior: Path) -> None:
     assert r.stderr.count("\n") == 1 and r.stderr.startswith("error: ") and "cut.pgm" in r.stderr, r.stderr
 
 
+def before_our_code(err: str) -> bool:
+    """A report of an interrupt that landed before the first line of this package ran: CPython's
+    own initialisation ("Fatal Python error: init_…"), or the console script's import statement
+    while the interpreter is still finding and compiling the package (no frame of ours)."""
+    if err.startswith("Fatal Python error: init_"):
+        return True
+    frames = [ln for ln in err.splitlines() if ln.strip().startswith('File "')]
+    return "Traceback" in err and not any("/virtual_borders/" in ln for ln in frames)
+
+
 def test_ctrl_c_at_random_moments_of_start_up(tmp_path: Path, prior: Path) -> None:
     """20 runs, SIGINT at a random moment of the first ~0.6 s (imports, map loading, writing).
     Each run ends either before the signal (exit 0), or with the one line ``error: interrupted``
     and 130, or killed by SIGINT itself; none prints a traceback from our code. A signal that
     lands while the interpreter itself is still initialising (before it runs a line of ours)
-    gets CPython's "Fatal Python error: init_…" report, which no program can prevent; those
-    runs are recognised by that header and only checked for it."""
+    gets CPython's own report, which no program can prevent (``before_our_code``); those runs
+    are let through."""
     rng = random.Random(11)
     outcomes = []
     for k in range(20):
@@ -233,8 +243,8 @@ def test_ctrl_c_at_random_moments_of_start_up(tmp_path: Path, prior: Path) -> No
         p.send_signal(signal.SIGINT)
         _, err = p.communicate(timeout=120)
         outcomes.append(p.returncode)
-        if err.startswith("Fatal Python error: init_"):
-            continue  # CPython's own start-up, before site-packages or any of our code
+        if before_our_code(err):
+            continue
         assert "Traceback" not in err, err
         if p.returncode == 130:
             assert err == "error: interrupted\n", err
