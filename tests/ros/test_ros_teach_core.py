@@ -102,7 +102,7 @@ def teach_square(core: TeachCore, teacher: Teacher, t0: float, inside: bool = Tr
 
 def test_default_parameters() -> None:
     p = teach_params(lambda name, default: default)
-    assert (p.map_frame, p.base_frame, p.stale_timeout) == ("map", "base_link", 0.5)
+    assert (p.map_frame, p.base_frame, p.stale_timeout) == ("map", "base_link", 0.4)
     assert p.prior_map_yaml is None and p.output_yaml is None and p.camera_frame == ""
     assert p.teaching.keep_off_method is KeepOffMethod.EXACT
     assert p.teaching.border_source is BorderSource.ROBOT_PATH
@@ -148,7 +148,7 @@ def test_param_table_lists_every_parameter() -> None:
     table = param_table_markdown()
     for spec in teach_param_specs():
         assert f"`~{spec.name}`" in table
-    assert "| `~stale_timeout` | `0.5` | s |" in table
+    assert "| `~stale_timeout` | `0.4` | s |" in table
     # Every row has exactly the table's four columns (no stray pipes in the texts).
     assert all(row.count("|") == 5 for row in table.splitlines())
 

@@ -69,7 +69,8 @@ def _add_sim_options(s: argparse.ArgumentParser, exclusive: bool = True) -> None
         "--lockstep",
         action="store_true",
         help="after each camera frame wait until the teaching node has handled it "
-        "(/virtual_borders/frame_done), so the run is as fast as the node and never drops frames",
+        "(virtual_borders/frame_done, in this node's namespace), so the run is as fast as the node "
+        "and never drops frames",
     )
     pace.add_argument(
         "--speed",
@@ -89,6 +90,12 @@ def _add_sim_options(s: argparse.ArgumentParser, exclusive: bool = True) -> None
         "--camera-dropout",
         metavar="START:DURATION",
         help="publish no camera frame from START for DURATION seconds of trial time (a stalled camera)",
+    )
+    s.add_argument(
+        "--localization-jump",
+        metavar="START:DISTANCE[:DURATION]",
+        help="fault injection: from START (trial time, s) the published map -> odom jumps by DISTANCE "
+        "metres along map x, for DURATION seconds or for good (a localizer gone wrong)",
     )
 
 
@@ -146,6 +153,10 @@ def cmd_sim(args: argparse.Namespace) -> int:
         if not (start >= 0 and duration > 0):
             raise ConfigError(f"argument --camera-dropout: expected START >= 0 and DURATION > 0, got {text!r}")
         dropout = (start, duration)
+    jump = None
+    text = getattr(args, "localization_jump", None)
+    if text:
+        jump = parse_localization_jump(str(text))
     options = SimBridgeOptions(
         scenario=args.scenario,
         lockstep=bool(args.lockstep),
@@ -154,8 +165,28 @@ def cmd_sim(args: argparse.Namespace) -> int:
         lockstep_timeout_s=float(args.lockstep_timeout),
         seed=args.seed,
         camera_dropout=dropout,
+        localization_jump=jump,
     )
     return run_sim_bridge(options, ros)
+
+
+def parse_localization_jump(text: str) -> tuple[float, float, float | None]:
+    """``START:DISTANCE[:DURATION]`` of --localization-jump; ConfigError naming the argument."""
+    import math
+
+    from ..errors import ConfigError
+
+    where = "argument --localization-jump: expected START:DISTANCE[:DURATION]"
+    parts = text.split(":")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        raise ConfigError(f"{where}, got {text!r}") from None
+    if len(values) not in (2, 3) or not all(math.isfinite(v) for v in values):
+        raise ConfigError(f"{where} (finite numbers), got {text!r}")
+    if values[0] < 0 or (len(values) == 3 and values[2] <= 0):
+        raise ConfigError(f"{where} with START >= 0 and DURATION > 0, got {text!r}")
+    return values[0], values[1], values[2] if len(values) == 3 else None
 
 
 def cmd_package_path(args: argparse.Namespace) -> int:

@@ -13,9 +13,13 @@ in-process session; ``advance`` is this loop's tick without ROS.
 
 Why simulated time: the bridge owns the clock, so it can run faster than real time and still be
 faithful. With ``--lockstep`` it waits after each camera frame until the teaching node reports it
-handled (``/virtual_borders/frame_done``), so no frame is dropped however slow the machine; the node
+handled (``virtual_borders/frame_done``, relative: in the bridge's namespace, so a namespaced pair
+of nodes finds each other; remap it otherwise), so no frame is dropped however slow the machine; the node
 then sees exactly the camera rate and control loop a robot gives it, at whatever speed the two
 processes manage together. Without lock-step it paces itself at ``--speed`` times the wall clock.
+
+A trial that reaches the scenario's ``time_limit_s`` (trial time) ends the bridge with exit code 1,
+as it fails the trial in ``vborders simulate``.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, Collision, SteppedSimulation
 from ..sim.teacher import TeacherPhase
 from .convert import (
@@ -63,11 +68,15 @@ class SimBridgeOptions:
     encoding: str = "mono8"
     lockstep_timeout_s: float = 2.0
     seed: int | None = None
-    frame_done_topic: str = "/virtual_borders/frame_done"
+    frame_done_topic: str = "virtual_borders/frame_done"
     wait_for_node_s: float = 60.0
     # (start, duration) in seconds of trial time during which no frame is published (a camera
     # that stalls): the teaching node must stop the robot and carry on afterwards.
     camera_dropout: tuple[float, float] | None = None
+    # (start, distance, duration) in trial time: map -> odom as published jumps by ``distance``
+    # metres along map x from ``start`` on, for ``duration`` s (None: for good). A localizer that
+    # relocalizes wrongly; the simulated robot itself does not move.
+    localization_jump: tuple[float, float, float | None] | None = None
     map_frame: str = "map"
     odom_frame: str = "odom"
     base_frame: str = "base_link"
@@ -95,6 +104,12 @@ def advance(
             send(frame)
     v, omega, cmd_t = command()
     return sim.tick(v, omega, sim.fresh(cmd_t))
+
+
+def jump_active(jump: tuple[float, float, float | None], trial_time: float) -> bool:
+    """Whether a ``localization_jump`` (start, distance, duration) applies at ``trial_time``."""
+    start, _distance, duration = jump
+    return trial_time >= start and (duration is None or trial_time < start + duration)
 
 
 def as_bgr(image: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -209,7 +224,8 @@ class SimBridge:
     def _stamp(self, t: float) -> Any:
         return self._rospy.Time.from_sec(t + STAMP_OFFSET_S)
 
-    def run(self) -> None:
+    def run(self) -> int:
+        """Simulate until shutdown (0) or until a trial reaches the scenario's time limit (1)."""
         rospy = self._rospy
         opts = self.options
         if opts.lockstep:
@@ -223,6 +239,13 @@ class SimBridge:
                     self.sim.restart()
                     rospy.loginfo("trial %d started at t = %.2f s", self.sim.trial, self.sim.t)
             sim = self.sim
+            limit = sim.scenario.time_limit_s
+            if sim.trial_time >= limit:
+                rospy.logerr(
+                    "trial %d failed: time limit of %g s reached (scenario key time_limit_s); "
+                    "the simulator stops", sim.trial, limit,
+                )
+                return 1
             stamp = self._stamp(sim.t)
             self._clock_pub.publish(self._Clock(clock=stamp))
             self._publish_tf(stamp)
@@ -238,6 +261,7 @@ class SimBridge:
                 pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
                 if pause > 0:
                     time.sleep(pause)
+        return 0
 
     def _send(self, frame: CameraFrame) -> None:
         """Publish a frame; in lock-step, return once the teaching node reported it handled."""
@@ -298,8 +322,12 @@ class SimBridge:
         sim = self.sim
         opts = self.options
         transforms = []
+        map_from_odom = sim.localizer.map_from_odom
+        jump = opts.localization_jump
+        if jump is not None and jump_active(jump, sim.trial_time):
+            map_from_odom = Pose2D(map_from_odom.x + jump[1], map_from_odom.y, map_from_odom.theta)
         for parent, child, pose in (
-            (opts.map_frame, opts.odom_frame, sim.localizer.map_from_odom),
+            (opts.map_frame, opts.odom_frame, map_from_odom),
             (opts.odom_frame, opts.base_frame, sim.odometry.pose),
         ):
             tf = self._TransformStamped()
@@ -341,5 +369,4 @@ def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
         rospy.logwarn("set /use_sim_time true; start the other nodes after this one, or set it first")
     bridge = SimBridge(options, sim)
     rospy.loginfo("simulating %s", json.dumps(summary(sim)))
-    bridge.run()
-    return 0
+    return bridge.run()

@@ -190,6 +190,15 @@ def grid_from_msg(msg: Any) -> OccupancyGrid:
         data = data.astype(np.int8)
     if data.size != w * h:
         raise MessageError(f"occupancy grid data: expected {w} x {h} = {w * h} cells, got {data.size}")
+    outside = np.flatnonzero((data < -1) | (data > 100))
+    if outside.size:
+        # nav_msgs/OccupancyGrid means -1 (unknown) or 0..100 (probability); anything else would
+        # pass into the posterior and the keepout mask as a cost nobody chose.
+        i = int(outside[0])
+        raise MessageError(
+            f"occupancy grid data: expected values -1..100, got {outside.size} cell(s) outside, "
+            f"first {int(data[i])} at row {i // w} column {i % w}"
+        )
     origin = pose2d_from_pose(info.origin)
     try:
         return OccupancyGrid(data.reshape(h, w).copy(), _float32_decimal(res), origin)

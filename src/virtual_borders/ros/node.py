@@ -12,17 +12,24 @@ Topics (relative names; remap them, e.g. ``camera/image_raw:=/camera/rgb/image_r
   ``~state`` (std_msgs/String, latched), ``~outcome`` (std_msgs/String, latched), ``~markers``
   (visualization_msgs/MarkerArray) and ``~frame_done`` (std_msgs/Header: the stamp of each camera
   frame once it has been handled; the simulator bridge's lock-step waits for it);
-* services ``~cancel``, ``~undo``, ``~save`` (std_srvs/Trigger).
+* services ``~cancel``, ``~undo``, ``~save`` (std_srvs/Trigger), and the topic ``~remove``
+  (std_msgs/String: a border id), since a Trigger request cannot carry the id.
 
 Time is ROS time (``/clock`` under use_sim_time): the session steps at each image's stamp and
-reads no clock itself.
+reads no clock itself. The watchdog that stops the robot on stale inputs runs on the steady
+clock instead (a thread, not a rospy.Timer, which only knows ROS time): when ``/clock`` stops, ROS
+time stops with it, and a watchdog on ROS time would hold the last command for good.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
+import tempfile
 import threading
+import time
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError, VirtualBordersError
@@ -43,8 +50,97 @@ from .convert import (
 )
 from .teach import NODE_NAME, FrameResult, ServiceResult, TeachCore, TeachParams, teach_params
 
-# Warnings about bad or stale inputs repeat at most this often (s).
+# Warnings about bad or stale inputs repeat at most this often, per kind of warning (s).
 _WARN_PERIOD_S = 5.0
+# Under /use_sim_time, ROS time standing still this long on the steady clock means /clock has
+# stopped (s). Longer than any pause of a lock-step simulator between two ticks.
+CLOCK_SILENT_S = 1.0
+# After publishing the shutdown zero Twist, give rospy's publisher thread this long to send it
+# before the connections close (s).
+_SHUTDOWN_FLUSH_S = 0.2
+
+
+def warning_kind(site: str, text: str) -> str:
+    """The throttle key of a warning: where it comes from and what it is about, i.e. ``text`` up to
+    its first ``:`` (``image encoding: expected …`` and ``image step: expected …`` are two kinds;
+    two bad encodings are one)."""
+    head = text.split(":", 1)[0].strip()
+    return f"{site}|{head}"
+
+
+class KindThrottle:
+    """Lets a message through at most once per ``period_s`` for each kind, so a second,
+    different error is not hidden behind the throttle of the first (rospy's throttle is keyed by
+    the calling line). The caller passes the time (steady clock, s)."""
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+
+    def allow(self, kind: str, now: float) -> bool:
+        last = self._last.get(kind)
+        if last is not None and now - last < self.period_s:
+            return False
+        self._last[kind] = now
+        return True
+
+
+class SteadyWatch:
+    """When each input last arrived or advanced, on the steady clock (``time.monotonic``), so
+    staleness is found whatever ROS time does. The caller passes the time; nothing here reads a
+    clock or needs ROS."""
+
+    def __init__(self, stale_timeout: float, clock_silent_s: float = CLOCK_SILENT_S) -> None:
+        self.stale_timeout = stale_timeout
+        self.clock_silent_s = clock_silent_s
+        self.image_at: float | None = None
+        self._tf_stamp: float | None = None
+        self._tf_at: float | None = None
+        self._ros_now: float | None = None
+        self._ros_at: float | None = None
+        self._started: float | None = None
+
+    def image(self, now: float) -> None:
+        """A usable camera image arrived."""
+        self.image_at = now
+
+    def tf(self, stamp_s: float, now: float) -> None:
+        """The newest map -> base transform seen at ``now`` has stamp ``stamp_s`` (0: static)."""
+        if stamp_s != self._tf_stamp:
+            self._tf_stamp, self._tf_at = stamp_s, now
+
+    def stale(self, now: float) -> str:
+        """Why the inputs are stale on the steady clock ("" when they are not)."""
+        if self.image_at is None or now - self.image_at > self.stale_timeout:
+            return "no camera image"
+        if self._tf_stamp is not None and self._tf_stamp != 0.0 and self._tf_at is not None:
+            age = now - self._tf_at
+            if age > self.stale_timeout:
+                return f"tf stalled: no newer transform for {age:.2f} s"
+        return ""
+
+    def next_deadline(self, now: float) -> float | None:
+        """When the image goes stale if nothing arrives (steady clock), None when it already is."""
+        if self.image_at is None:
+            return None
+        due = self.image_at + self.stale_timeout
+        return due if due > now else None
+
+    def clock(self, ros_now_s: float, now: float) -> str:
+        """Under /use_sim_time: ROS time read at ``now``. Returns why /clock looks stopped ("" when
+        ROS time moves)."""
+        if self._started is None:
+            self._started = now
+        if ros_now_s != self._ros_now:
+            first = self._ros_now is None
+            self._ros_now = ros_now_s
+            if not (first and ros_now_s == 0.0):
+                self._ros_at = now
+        if self._ros_at is None:
+            silent = now - self._started
+            return f"no /clock message in {silent:.1f} s" if silent > self.clock_silent_s else ""
+        silent = now - self._ros_at
+        return f"no /clock message for {silent:.1f} s" if silent > self.clock_silent_s else ""
 
 
 def import_rospy() -> Any:
@@ -80,6 +176,11 @@ class TeachNode:
         self._lock = threading.Lock()
         self._image_arrival: Any = None  # rospy.Time of the last usable image
         self._frames = 0
+        self._steady = SteadyWatch(params.stale_timeout)
+        self._throttle = KindThrottle(_WARN_PERIOD_S)
+        # rospy follows /clock when /use_sim_time was true at init_node, as it reads it there.
+        self._sim_time = rospy.get_param("/use_sim_time", False) is True
+        self._clock_problem = ""
 
         self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
@@ -91,7 +192,7 @@ class TeachNode:
         self._outcome_pub = rospy.Publisher("~outcome", String, queue_size=10, latch=True)
         self._markers_pub = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
         self._done_pub = rospy.Publisher("~frame_done", Header, queue_size=10)
-        self._state_pub.publish(String(data=self.core.state_text()))
+        self._state_pub.publish(String(data=self._state_text()))
 
         if params.prior_map_yaml is not None:
             from ..io.mapfile import load_map
@@ -110,18 +211,16 @@ class TeachNode:
             "camera/image_raw", Image, self._on_image, queue_size=1, buff_size=2**24
         )
         self._services = [
-            rospy.Service("~cancel", Trigger, lambda _req: self._answer(self.core.cancel)),
-            rospy.Service("~undo", Trigger, lambda _req: self._answer(self.core.undo)),
-            rospy.Service("~save", Trigger, lambda _req: self._answer(self._save)),
+            rospy.Service("~cancel", Trigger, lambda _req: self._answer(self.core.cancel, "~cancel")),
+            rospy.Service("~undo", Trigger, lambda _req: self._answer(self.core.undo, "~undo")),
+            rospy.Service("~save", Trigger, lambda _req: self._answer(self._save, "~save")),
         ]
-        self._watchdog = rospy.Timer(
-            # reset=True: without it rospy's timer thread dies when ROS time moves backwards, and
-            # nothing would stop the robot on stale inputs any more.
-            rospy.Duration(1.0 / params.rate),
-            self._on_watchdog,
-            reset=True,
-        )
+        self._remove_sub = rospy.Subscriber("~remove", String, self._on_remove, queue_size=10)
+        # The watchdog: a plain thread on the steady clock (see the module docstring).
+        self._wake = threading.Event()
+        self._watchdog = threading.Thread(target=self._watch_loop, name="vb-watchdog", daemon=True)
         rospy.on_shutdown(self._on_shutdown)
+        self._watchdog.start()
 
     # ------------------------------------------------------------- inputs
 
@@ -145,7 +244,7 @@ class TeachNode:
         try:
             intrinsics = intrinsics_from_camera_info(msg)
         except MessageError as exc:
-            self._rospy.logwarn_throttle(_WARN_PERIOD_S, f"ignoring camera_info: {exc}")
+            self._warn("ignoring camera_info", str(exc))
             return
         with self._lock:
             if self.core.set_intrinsics(intrinsics):
@@ -155,7 +254,7 @@ class TeachNode:
                 )
                 self._publish_state()
             elif self.core.intrinsics != intrinsics:
-                self._rospy.logwarn_throttle(_WARN_PERIOD_S, "camera_info changed; keeping the first one")
+                self._warn("camera_info", "changed; keeping the first one")
 
     def _on_image(self, msg: Any) -> None:
         rospy = self._rospy
@@ -163,7 +262,7 @@ class TeachNode:
             with self._lock:
                 self._handle_image(msg)
         except VirtualBordersError as exc:
-            rospy.logerr_throttle(_WARN_PERIOD_S, f"frame not handled: {exc}")
+            self._warn("frame not handled", str(exc), rospy.logerr)
         finally:
             header = self._Header(seq=self._frames, stamp=msg.header.stamp, frame_id=msg.header.frame_id)
             self._frames += 1
@@ -174,18 +273,19 @@ class TeachNode:
         try:
             image = image_from_msg(msg)
         except MessageError as exc:
-            rospy.logwarn_throttle(_WARN_PERIOD_S, f"dropping frames: {exc}")
+            self._warn("dropping frames", str(exc))
             return
         why = self.core.check_frame_size(image.shape[1], image.shape[0])
         if why:
-            rospy.logwarn_throttle(_WARN_PERIOD_S, f"dropping frames: {why}")
+            self._warn("dropping frames", why)
             return
         arrival = rospy.get_rostime()
         self._image_arrival = arrival
+        self._steady.image(time.monotonic())
         if not self.core.ready:
             self._try_mount()
             if not self.core.ready:
-                rospy.logwarn_throttle(_WARN_PERIOD_S, "waiting for " + ", ".join(self.core.waiting_for()))
+                self._warn("waiting for", ", ".join(self.core.waiting_for()))
                 return
             self._publish_state()
         stamp = msg.header.stamp if not msg.header.stamp.is_zero() else arrival
@@ -205,19 +305,17 @@ class TeachNode:
             try:
                 tf = self._tf_buffer.lookup_transform(p.map_frame, p.base_frame, rospy.Time(0))
             except errors as exc:
-                rospy.logwarn_throttle(_WARN_PERIOD_S, f"no pose: tf {p.map_frame} -> {p.base_frame}: {exc}")
+                self._warn("no pose", f"tf {p.map_frame} -> {p.base_frame} missing: {exc}")
                 return None
             if not tf.header.stamp.is_zero():
                 age = (stamp - tf.header.stamp).to_sec()
                 if age > p.stale_timeout:
-                    rospy.logwarn_throttle(
-                        _WARN_PERIOD_S, f"no pose: tf {p.map_frame} -> {p.base_frame} is {age:.2f} s old"
-                    )
+                    self._warn("no pose", f"tf {p.map_frame} -> {p.base_frame} old: {age:.2f} s")
                     return None
         try:
             return pose2d_from_transform(tf.transform)
         except MessageError as exc:
-            rospy.logwarn_throttle(_WARN_PERIOD_S, f"no pose: {exc}")
+            self._warn("no pose", str(exc))
             return None
 
     def _try_mount(self) -> None:
@@ -232,7 +330,7 @@ class TeachNode:
         try:
             mount = mount_from_base_camera(matrix_from_transform(tf.transform))
         except MessageError as exc:
-            rospy.logwarn_throttle(_WARN_PERIOD_S, f"camera mount from tf: {exc}")
+            self._warn("camera mount from tf", str(exc))
             return
         self.core.set_mount(mount)
         rospy.loginfo(
@@ -240,38 +338,85 @@ class TeachNode:
             mount.x, mount.y, mount.z, mount.pitch, mount.yaw, mount.roll,
         )
 
-    def _on_watchdog(self, _event: Any) -> None:
+    def _watch_loop(self) -> None:
+        """The watchdog thread: checks staleness ~rate times a second on the steady clock, and
+        wakes exactly when the newest image goes stale, so the zero Twist is not a period late."""
         rospy = self._rospy
+        period = 1.0 / self.params.rate
+        while not rospy.is_shutdown():
+            try:
+                self._watch_once()
+            except Exception as exc:  # the thread must survive anything: it is what stops the robot
+                self._warn("watchdog", f"{type(exc).__name__}: {exc}", rospy.logerr)
+            now = time.monotonic()
+            due = self._steady.next_deadline(now)
+            wait = period if due is None else min(period, max(0.0, due - now) + 1e-3)
+            self._wake.wait(wait)
+
+    def _watch_once(self) -> None:
+        rospy = self._rospy
+        steady = time.monotonic()
         now = rospy.get_rostime()
         p = self.params
+        if self._sim_time:
+            self._check_clock(now.to_sec(), steady)
+        errors = (self._tf2.LookupException, self._tf2.ConnectivityException, self._tf2.ExtrapolationException)
         with self._lock:
             if not self.core.ready:
                 return
-            why = ""
-            if self._image_arrival is None or (now - self._image_arrival).to_sec() > p.stale_timeout:
-                why = "no camera image"
-            else:
-                try:
-                    tf = self._tf_buffer.lookup_transform(p.map_frame, p.base_frame, rospy.Time(0))
-                    stamp = tf.header.stamp
-                    if not stamp.is_zero() and (now - stamp).to_sec() > p.stale_timeout:
-                        why = f"tf {p.map_frame} -> {p.base_frame} is {(now - stamp).to_sec():.2f} s old"
-                except (self._tf2.LookupException, self._tf2.ConnectivityException, self._tf2.ExtrapolationException):
-                    why = f"no tf {p.map_frame} -> {p.base_frame}"
+            try:
+                tf = self._tf_buffer.lookup_transform(p.map_frame, p.base_frame, rospy.Time(0))
+            except errors:
+                tf = None
+            if tf is not None:
+                self._steady.tf(tf.header.stamp.to_sec(), steady)
+            why = self._steady.stale(steady)
+            if not why and tf is None:
+                why = f"no tf: {p.map_frame} -> {p.base_frame}"
+            # On ROS time too: a faster-than-real-time simulator's stall is short on the wall.
+            if not why and (self._image_arrival is None or (now - self._image_arrival).to_sec() > p.stale_timeout):
+                why = "no camera image (ROS time)"
+            if not why and tf is not None and not tf.header.stamp.is_zero():
+                age = (now - tf.header.stamp).to_sec()
+                if age > p.stale_timeout:
+                    why = f"tf old: {p.map_frame} -> {p.base_frame} is {age:.2f} s old (ROS time)"
             if not why:
                 return
             command = self.core.stop_for_stale()
             if command is not None:
                 self._send(command)
-                rospy.logwarn_throttle(_WARN_PERIOD_S, f"stopping the robot: {why} within {p.stale_timeout} s")
+                self._warn("stopping the robot", f"{why} (stale_timeout {p.stale_timeout} s)")
+
+    def _check_clock(self, ros_now_s: float, steady: float) -> None:
+        """Under /use_sim_time, report (log and ~state) when /clock stops, and when it is back."""
+        problem = self._steady.clock(ros_now_s, steady)
+        if problem:
+            self._warn("/use_sim_time is true", f"no /clock: {problem}; ROS time stands still, the "
+                       "robot is stopped on the steady clock (is the simulator or rosbag running?)")
+        if bool(problem) != bool(self._clock_problem):
+            if not problem:
+                self._rospy.loginfo("/clock is running again")
+            self._clock_problem = problem
+            with self._lock:
+                self._publish_state()
+        self._clock_problem = problem
 
     def _on_shutdown(self) -> None:
+        self._wake.set()
         with self._lock:
             command = self.core.shutdown_command()
         if command is not None:
             # The publisher may already be closed this late; there is nothing else to try then.
             with contextlib.suppress(Exception):
                 self._send(command)
+                # The publisher's thread sends it; closing the connections now could drop it.
+                time.sleep(_SHUTDOWN_FLUSH_S)
+
+    def _warn(self, site: str, text: str, log: Any = None) -> None:
+        """Log ``site: text`` (a warning unless ``log`` says otherwise), at most once per
+        _WARN_PERIOD_S for each kind of message (see ``warning_kind``)."""
+        if self._throttle.allow(warning_kind(site, text), time.monotonic()):
+            (log or self._rospy.logwarn)(f"{site}: {text}")
 
     # ------------------------------------------------------------- services
 
@@ -282,11 +427,23 @@ class TeachNode:
             return ServiceResult(False, str(exc))
         return ServiceResult(True, "wrote " + ", ".join(str(w) for w in written))
 
-    def _answer(self, call: Any) -> Any:
+    def _answer(self, call: Any, name: str) -> Any:
         from std_srvs.srv import TriggerResponse
 
+        result = self._apply(call, name)
+        return TriggerResponse(success=result.success, message=result.message)
+
+    def _on_remove(self, msg: Any) -> None:
+        """``~remove``: a border id, e.g. ``rostopic pub -1 /virtual_borders/remove std_msgs/String b2``."""
+        border_id = str(msg.data).strip()
+        self._apply(lambda: self.core.remove(border_id), "~remove")
+
+    def _apply(self, call: Any, name: str) -> ServiceResult:
+        """Run one command of TeachCore under the lock and publish what it changed."""
         with self._lock:
+            before = self.core.registry.ids() if self.core.registry is not None else []
             result: ServiceResult = call()
+            after = self.core.registry.ids() if self.core.registry is not None else []
             if result.command is not None:
                 self._send(result.command)
             if result.map_changed:
@@ -297,9 +454,17 @@ class TeachNode:
                 self._publish_state()
             if result.outcome is not None:
                 self._publish_outcome(result.outcome)
+            removed = [b for b in before if b not in after]
+            if result.success and removed:
+                # ~outcome is latched: left at "done b1" it would still announce a border that
+                # is gone.
+                n = len(after)
+                text = f"removed {', '.join(removed)}: by {name}, {n} border{'s' if n != 1 else ''} left"
+                self._rospy.loginfo("teaching %s", text)
+                self._outcome_pub.publish(self._String(data=text))
         log = self._rospy.loginfo if result.success else self._rospy.logwarn
-        log("service: %s", result.message)
-        return TriggerResponse(success=result.success, message=result.message)
+        log("%s: %s", name, result.message)
+        return result
 
     # ------------------------------------------------------------- outputs
 
@@ -335,8 +500,13 @@ class TeachNode:
         (self._rospy.loginfo if outcome.kind is OutcomeKind.DONE else self._rospy.logwarn)("teaching %s", text)
         self._outcome_pub.publish(self._String(data=text))
 
+    def _state_text(self) -> str:
+        """The ~state text; `` (no /clock)`` is appended while /use_sim_time is true and ROS time
+        stands still."""
+        return self.core.state_text() + (" (no /clock)" if self._clock_problem else "")
+
     def _publish_state(self) -> None:
-        self._state_pub.publish(self._String(data=self.core.state_text()))
+        self._state_pub.publish(self._String(data=self._state_text()))
 
     def _publish_maps(self) -> None:
         stamp = self._rospy.get_rostime()
@@ -382,12 +552,71 @@ def marker_array(specs: Sequence[MarkerSpec], frame_id: str, stamp: Any) -> Any:
     return out
 
 
+def check_output_writable(out: Path, what: str = "parameter ~output_yaml") -> None:
+    """ConfigError (one line naming ``what``) when ``~save`` could not write ``out`` and the files
+    it writes beside it, found before the node starts rather than at the first taught border.
+
+    A write probe in the nearest existing folder, since permission bits say nothing for root or
+    on a read-only file system; existing outputs must be files."""
+    from ..io.registry import registry_path_for
+
+    out = Path(out).expanduser()
+    beside = [out, registry_path_for(out), out.with_name(out.stem + "_keepout.yaml"),
+              out.with_name(out.stem + "_keepout_params.yaml")]
+    for f in beside:
+        if f.is_dir():
+            raise ConfigError(f"{what}: cannot write {f}: it is a folder")
+    folder = out.absolute().parent
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    if not folder.is_dir():
+        raise ConfigError(f"{what}: cannot create {out}: {folder} is not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".vborders-probe-", dir=folder)
+    except OSError as exc:
+        raise ConfigError(f"{what}: cannot write {out}: {folder} is not writable ({exc.strerror})") from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(probe)
+
+
+def private_param_names(ros_args: Sequence[str]) -> list[str]:
+    """The private parameters named on the command line (``_name:=value``; not ``__name:=``)."""
+    names = []
+    for arg in ros_args:
+        name = arg.split(":=", 1)[0]
+        if ":=" in arg and name.startswith("_") and not name.startswith("__") and len(name) > 1:
+            names.append(name[1:])
+    return names
+
+
 def run_teach_node(ros_args: Sequence[str]) -> int:
-    """Start the node (``ros_args``: remappings and ``_param:=value``) and spin until shutdown."""
+    """Start the node (``ros_args``: remappings and ``_param:=value``) and spin until shutdown.
+
+    The effective parameters (defaults included) are written back to the parameter server, so
+    ``rosparam get`` shows what the node uses. On exit the node deletes the private parameters it
+    set itself (its ``_name:=value`` arguments and those defaults), so that a bad value in one
+    run does not break the next; parameters set by others (a launch file) stay."""
+    from .teach import teach_param_specs
+
     rospy = import_rospy()
     rospy.init_node(NODE_NAME, argv=["vborders", *ros_args])
-    params = teach_params(lambda name, default: rospy.get_param("~" + name, default))
-    TeachNode(params)
-    rospy.loginfo("virtual_borders teaching node up")
-    rospy.spin()
+    specs = teach_param_specs()
+    introduced = set(private_param_names(ros_args))
+    try:
+        params = teach_params(lambda name, default: rospy.get_param("~" + name, default))
+        if params.output_yaml is not None:
+            check_output_writable(params.output_yaml)
+        for spec in specs:
+            if not rospy.has_param("~" + spec.name):
+                rospy.set_param("~" + spec.name, spec.default)
+                introduced.add(spec.name)
+        TeachNode(params)
+        rospy.loginfo("virtual_borders teaching node up")
+        rospy.spin()
+    finally:
+        for name in sorted(introduced):
+            # The master may be gone already; the parameters go with it then.
+            with contextlib.suppress(Exception):
+                rospy.delete_param("~" + name)
     return 0

@@ -11,10 +11,12 @@
   <arg name="scenario" doc="absolute path of a simulator scenario YAML"/>
   <arg name="pace" default="--lockstep" doc="--lockstep (as fast as the teaching node, no dropped frames) or --speed FACTOR"/>
   <param name="/use_sim_time" value="true"/>
+  <!-- clear_params on each node: private parameters left on the master by an earlier run (e.g.
+       teach.launch.xml's base_frame) are deleted before it starts. -->
 
-  <node pkg="virtual_borders" type="sim" name="virtual_borders_sim" output="screen" required="true"
+  <node clear_params="true" pkg="virtual_borders" type="sim" name="virtual_borders_sim" output="screen" required="true"
         args="$(arg scenario) $(arg pace)"/>
-  <node pkg="virtual_borders" type="teach" name="virtual_borders" output="screen">
+  <node clear_params="true" pkg="virtual_borders" type="teach" name="virtual_borders" output="screen">
     <param name="camera_frame" value="camera_optical_frame"/>
   </node>
 </launch>

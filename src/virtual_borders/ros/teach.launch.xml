@@ -10,6 +10,8 @@
   the side to keep off and step back. The posterior appears on /virtual_borders/map.
 -->
 <launch>
+  <!-- clear_params on each node: its private parameters left on the master by an earlier run
+       (another launch file, a bad _rate:=0 on a command line) are deleted before it starts. -->
   <arg name="camera" default="/camera/rgb" doc="camera namespace: image_raw and camera_info below it"/>
   <arg name="camera_frame" default="camera_rgb_optical_frame" doc="optical frame; the mount is read from tf"/>
   <arg name="base_frame" default="base_footprint" doc="robot frame on the floor"/>
@@ -19,7 +21,7 @@
   <arg name="prior_map_yaml" default="" doc="prior map file instead of the topic"/>
   <arg name="output_yaml" default="$(env HOME)/virtual_borders/map.yaml" doc="~save writes here"/>
 
-  <node pkg="virtual_borders" type="teach" name="virtual_borders" output="screen" required="true">
+  <node clear_params="true" pkg="virtual_borders" type="teach" name="virtual_borders" output="screen" required="true">
     <remap from="camera/image_raw" to="$(arg camera)/image_raw"/>
     <remap from="camera/camera_info" to="$(arg camera)/camera_info"/>
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
@@ -32,7 +34,7 @@
     <param name="output_yaml" value="$(arg output_yaml)"/>
     <param name="auto_save" value="true"/>
     <param name="resume" value="false"/>
-    <param name="stale_timeout" value="0.5"/>
+    <param name="stale_timeout" value="0.4"/>
     <param name="rate" value="20.0"/>
 
     <!-- The cube: 10 cm faces with 8 cm ArUco markers of DICT_4X4_50. -->

@@ -78,8 +78,10 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("camera_pitch", mount.pitch, float, "camera tilt, positive looks down", unit="rad"),
         P("camera_yaw", mount.yaw, float, "camera pan, positive looks left", unit="rad"),
         P("camera_roll", mount.roll, float, "camera roll about its optical axis", unit="rad"),
-        P("stale_timeout", 0.5, float, "images or tf older than this stop the robot (zero Twist)",
-          positive=True, unit="s"),
+        # 0.4, not 0.5: the zero Twist must be out within 0.5 s of wall time after the inputs stop,
+        # and the watchdog needs a few milliseconds after the deadline.
+        P("stale_timeout", 0.4, float, "images or tf older than this (steady clock, and ROS time) stop "
+          "the robot: a zero Twist within a few ms after", positive=True, unit="s"),
         P("rate", 20.0, float, "watchdog rate: how often staleness is checked and zero Twists sent",
           positive=True, unit="Hz"),
         P("prior_map_yaml", "", str, "prior map file (map_server YAML); empty: subscribe to the map topic"),
@@ -528,6 +530,30 @@ class TeachCore:
         self._handled = None
         n = len(self.registry.borders)
         msg = f"removed border {last}; {n} border{'s' if n != 1 else ''} left"
+        if self.params.auto_save:
+            try:
+                self.save()
+                msg += "; saved"
+            except VirtualBordersError as exc:
+                msg += f"; not saved: {exc}"
+        return ServiceResult(True, msg, None, True, True, False)
+
+    def remove(self, border_id: str) -> ServiceResult:
+        """Remove the border ``border_id`` (the node's ``~remove`` topic) and rebuild the
+        posterior; refused while a teaching is under way, as ``undo`` is."""
+        if self.session is None or self.registry is None or self.base_prior is None:
+            return ServiceResult(False, "not ready: waiting for " + ", ".join(self.waiting_for()))
+        if self.session.state in ACTIVE:
+            return ServiceResult(False, f"a teaching is under way (state {self.session.state.value}): cancel it first")
+        try:
+            self.registry = self.registry.remove(border_id)
+        except RegistryError as exc:
+            return ServiceResult(False, str(exc))
+        self.posterior = self.registry.posterior(self.base_prior)
+        self.session.reset(self.posterior)
+        self._handled = None
+        n = len(self.registry.borders)
+        msg = f"removed border {border_id}; {n} border{'s' if n != 1 else ''} left"
         if self.params.auto_save:
             try:
                 self.save()
