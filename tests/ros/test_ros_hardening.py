@@ -2,8 +2,8 @@
 jump while recording, a namespaced pair of nodes, leftover and bad parameters, bad grids and
 images, ``~remove``, ``~outcome`` on undo, and the scenario's time limit in ``ros sim``.
 
-Each test starts its own rosmaster on a free port (``ros_env`` of the integration test); the
-processes are ``vborders ros teach`` / ``ros sim`` / ``roslaunch``, this test is one more node.
+The master is shared (``conftest.py``), cleaned of parameters before each test; the processes
+are ``vborders ros teach`` / ``ros sim`` / ``roslaunch``, this test is one more node.
 Without ROS 1 the tests are skipped; with CI=true a missing ROS fails them.
 """
 
@@ -15,28 +15,17 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import yaml
-from test_ros_integration import (  # the same master and process helpers as the integration test
-    SCENARIO,
-    SHORT_S,
-    STARTUP_S,
-    TEACHING_S,
-    call,
-    logs,
-    ros_env,
-    spawn,
-    stop,
-    wait_until,
-)
+from ros_harness import SHORT_S, STARTUP_S, TEACHING_S, logs, spawn, stop, wait_until
+from test_ros_integration import SCENARIO, call
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
-__all__ = ["ros_env"]  # the fixture, imported so that pytest finds it here
 
 VBORDERS = [sys.executable, "-m", "virtual_borders.cli"]
 
@@ -92,17 +81,9 @@ class Topics:
 
 
 @pytest.fixture
-def graph(ros_env: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> Iterator[dict[str, str]]:
-    """``ros_env`` with this process joined to the graph as a node (wall time)."""
-    import rospy
-
-    for key in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOME"):
-        monkeypatch.setenv(key, ros_env[key])
-    rospy.init_node("vb_hardening_test", anonymous=True, disable_signals=True, disable_rostime=True)
-    try:
-        yield ros_env
-    finally:
-        rospy.signal_shutdown("test done")
+def graph(ros_env: dict[str, str]) -> dict[str, str]:
+    """The shared master (conftest.py), this process one node on it."""
+    return ros_env
 
 
 def master(env: dict[str, str]) -> Any:

@@ -3,25 +3,23 @@ teaching node, each its own process; this test is a third node that watches the 
 the services.
 
 Without rospy the test is skipped (with the reason shown); with CI=true a missing ROS fails it.
+The master and this process's node are shared by the ROS tests (``conftest.py``).
 """
 
 from __future__ import annotations
 
-import contextlib
 import os
 import shutil
-import signal
-import socket
 import subprocess
 import sys
 import threading
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+from ros_harness import SHORT_S, TEACHING_S, logs, require_ros, spawn, stop, wait_until
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -36,113 +34,8 @@ SCENARIO = {
     "seed": 3,
     "teacher": {"speed_m_s": 0.3},
 }
-# Wall-clock bounds of every wait (s).
-STARTUP_S = 30.0
-TEACHING_S = 90.0
-SHORT_S = 15.0
 # (start, duration) of a camera stall in the first trial, simulated seconds: while recording.
 DROPOUT = (20.0, 1.5)
-
-
-def require_ros() -> None:
-    """Skip without ROS 1, except in CI (CI=true), where ROS must be there (.ci/run installs it)."""
-    missing = []
-    try:
-        import rospy  # noqa: F401
-        import std_srvs.srv  # noqa: F401
-        import tf2_ros  # noqa: F401
-    except ImportError as exc:
-        missing.append(f"python module {exc.name}")
-    for tool in ("rosmaster", "rostopic"):
-        if shutil.which(tool) is None:
-            missing.append(f"the {tool} command")
-    if not missing:
-        return
-    why = "ROS 1 is not installed (" + ", ".join(missing) + "); see DESIGN 3.6 / .ci/run"
-    if os.environ.get("CI", "").lower() == "true":
-        pytest.fail("CI=true but " + why)
-    pytest.skip(why)
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def wait_until(what: str, predicate: Callable[[], bool], timeout_s: float, procs: dict[str, Any]) -> None:
-    """Poll ``predicate`` until true; fail naming ``what`` (with the children's logs) otherwise."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if predicate():
-            return
-        for name, proc in procs.items():
-            if proc.poll() is not None:
-                pytest.fail(f"{name} exited with {proc.returncode} while waiting for {what}\n{logs(procs)}")
-        time.sleep(0.05)
-    pytest.fail(f"timed out after {timeout_s:.0f} s waiting for {what}\n{logs(procs)}")
-
-
-def logs(procs: dict[str, Any]) -> str:
-    out = []
-    for name, proc in procs.items():
-        path = getattr(proc, "log_path", None)
-        if path is not None and Path(path).exists():
-            text = Path(path).read_text(errors="replace").splitlines()[-25:]
-            out.append(f"--- {name} (last lines of {path})\n" + "\n".join(text))
-    return "\n".join(out)
-
-
-def stop(proc: subprocess.Popen[bytes], sig: int = signal.SIGTERM) -> None:
-    """Stop one child by its PID: ``sig`` first, a kill if it does not go within 10 s."""
-    if proc.poll() is not None:
-        return
-    with contextlib.suppress(ProcessLookupError):
-        proc.send_signal(sig)
-    try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait(timeout=10)
-
-
-def spawn(name: str, argv: list[str], env: dict[str, str], log_dir: Path) -> subprocess.Popen[bytes]:
-    log_path = log_dir / f"{name}.log"
-    log = open(log_path, "wb")  # noqa: SIM115 - the child writes to it until it is stopped
-    proc = subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
-    log.close()
-    proc.log_path = log_path  # type: ignore[attr-defined]
-    return proc
-
-
-@pytest.fixture
-def ros_env(tmp_path: Path) -> Iterator[dict[str, str]]:
-    """A private rosmaster on a free port; its environment (ROS_MASTER_URI, ROS_IP, ROS_HOME)."""
-    require_ros()
-    port = free_port()
-    env = dict(os.environ)
-    env.pop("ROS_HOSTNAME", None)
-    env.update(
-        ROS_MASTER_URI=f"http://127.0.0.1:{port}",
-        ROS_IP="127.0.0.1",
-        ROS_HOME=str(tmp_path / "ros_home"),
-        PYTHONUNBUFFERED="1",
-    )
-    master = spawn("rosmaster", ["rosmaster", "--core", "-p", str(port)], env, tmp_path)
-    try:
-        import rosgraph
-
-        def up() -> bool:
-            try:
-                rosgraph.Master("/vb_test", master_uri=env["ROS_MASTER_URI"]).getPid()
-                return True
-            except Exception:
-                return False
-
-        wait_until("rosmaster", up, STARTUP_S, {"rosmaster": master})
-        yield env
-    finally:
-        stop(master)
 
 
 class Watcher:
@@ -219,11 +112,8 @@ def call(name: str) -> Any:
     return rospy.ServiceProxy(name, Trigger)()
 
 
-def test_teach_undo_cancel_through_ros(
-    ros_env: dict[str, str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_teach_undo_cancel_through_ros(ros_env: dict[str, str], tmp_path: Path) -> None:
     import rosgraph
-    import rospy
 
     from virtual_borders.core.metrics import iou
     from virtual_borders.io.mapfile import load_map
@@ -234,10 +124,6 @@ def test_teach_undo_cancel_through_ros(
     out_yaml = tmp_path / "out" / "taught.yaml"
     # The bridge owns the clock: every node follows /clock, set before any node starts.
     rosgraph.Master("/vb_test", master_uri=ros_env["ROS_MASTER_URI"]).setParam("/use_sim_time", True)
-    # This process joins the graph too; rospy reads the master's address from the environment.
-    for key in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOME"):
-        monkeypatch.setenv(key, ros_env[key])
-    rospy.init_node("vb_test", anonymous=True, disable_signals=True, disable_rostime=True)
     watcher = Watcher()
 
     vborders = [sys.executable, "-m", "virtual_borders.cli"]
@@ -332,7 +218,6 @@ def test_teach_undo_cancel_through_ros(
         watcher.close()
         for proc in procs.values():
             stop(proc)
-        rospy.signal_shutdown("test done")
 
 
 def test_launch_files_resolve(tmp_path: Path) -> None:
