@@ -315,14 +315,10 @@ def _now() -> Any:
     return rospy.Time.from_sec(time.time())
 
 
-def test_bad_grid_values_are_refused_and_image_errors_are_throttled_per_kind(
-    graph: dict[str, str], tmp_path: Path
-) -> None:
+def test_grid_values_outside_minus_one_to_100_are_refused(graph: dict[str, str], tmp_path: Path) -> None:
     import rospy
     from nav_msgs.msg import OccupancyGrid as GridMsg
-    from sensor_msgs.msg import CameraInfo, Image
 
-    from virtual_borders.core.camera import CameraIntrinsics
     from virtual_borders.core.geometry import Pose2D
     from virtual_borders.core.grid import OccupancyGrid
     from virtual_borders.ros.convert import fill_grid_msg
@@ -331,12 +327,9 @@ def test_bad_grid_values_are_refused_and_image_errors_are_throttled_per_kind(
     teach = spawn("teach", [*VBORDERS, "ros", "teach"], graph, tmp_path)
     procs = {"teach": teach}
     map_pub = rospy.Publisher("/map", GridMsg, queue_size=1, latch=True)
-    info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=1, latch=True)
-    image_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=5)
     try:
         wait_until("the node", lambda: topics.state() == "waiting", STARTUP_S, procs)
-        wait_until("the node to subscribe", lambda: map_pub.get_num_connections() > 0
-                   and image_pub.get_num_connections() > 0, SHORT_S, procs)
+        wait_until("the node to subscribe", lambda: map_pub.get_num_connections() > 0, SHORT_S, procs)
         grid = OccupancyGrid.filled(20, 10, 0.05, origin=Pose2D(0.0, 0.0, 0.0))
         msg = fill_grid_msg(GridMsg(), grid, "map", _now())
         data = list(msg.data)
@@ -349,9 +342,28 @@ def test_bad_grid_values_are_refused_and_image_errors_are_throttled_per_kind(
         assert log_of(teach).count("ignoring the prior map") == 1
         time.sleep(0.5)
         assert topics.maps == 0  # no posterior from a bad prior
+    finally:
+        map_pub.unregister()
+        topics.close()
+        stop(teach)
 
-        # Two different errors of the same image check, one right after the other: both are shown.
+
+def test_two_different_image_errors_are_both_shown(graph: dict[str, str], tmp_path: Path) -> None:
+    import rospy
+    from sensor_msgs.msg import CameraInfo, Image
+
+    from virtual_borders.core.camera import CameraIntrinsics
+
+    topics = Topics()
+    teach = spawn("teach", [*VBORDERS, "ros", "teach"], graph, tmp_path)
+    procs = {"teach": teach}
+    info_pub = rospy.Publisher("/camera/camera_info", CameraInfo, queue_size=1, latch=True)
+    image_pub = rospy.Publisher("/camera/image_raw", Image, queue_size=5)
+    try:
+        wait_until("the node", lambda: topics.state() == "waiting", STARTUP_S, procs)
+        wait_until("the node to subscribe", lambda: image_pub.get_num_connections() > 0, SHORT_S, procs)
         info_pub.publish(_camera_info())
+        # Two errors of the same image check, one right after the other: each is shown once.
         cam = CameraIntrinsics()
         bad_encoding = Image(height=cam.height, width=cam.width, encoding="bgr16", step=cam.width * 6,
                              data=bytes(cam.width * cam.height * 6))
@@ -361,12 +373,12 @@ def test_bad_grid_values_are_refused_and_image_errors_are_throttled_per_kind(
             image.header.stamp = _now()
             image_pub.publish(image)
             time.sleep(0.2)
-        wait_until("both image errors", lambda: "dropping frames: image step" in log_of(teach), SHORT_S, procs)
+        wait_until("the second error", lambda: "dropping frames: image step" in log_of(teach), SHORT_S, procs)
         text = log_of(teach)
         assert text.count("dropping frames: image encoding") == 1
         assert text.count("dropping frames: image step") == 1
     finally:
-        for pub in (map_pub, info_pub, image_pub):
+        for pub in (info_pub, image_pub):
             pub.unregister()
         topics.close()
         stop(teach)
