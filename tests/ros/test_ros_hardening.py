@@ -182,6 +182,19 @@ def test_the_robot_stops_on_shutdown(graph: dict[str, str], tmp_path: Path) -> N
             stop(proc)
 
 
+def test_use_sim_time_without_clock_is_reported(graph: dict[str, str], tmp_path: Path) -> None:
+    """A /use_sim_time left over from ``ros sim``, and no simulator: said in the log and on ~state."""
+    master(graph).setParam("/use_sim_time", True)
+    topics = Topics()
+    teach = spawn("teach", [*VBORDERS, "ros", "teach"], graph, tmp_path)
+    try:
+        wait_until("~state to report it", lambda: topics.state() == "waiting (no /clock)", STARTUP_S, {"teach": teach})
+        assert "/use_sim_time is true: no /clock: no /clock message in" in log_of(teach)
+    finally:
+        topics.close()
+        stop(teach)
+
+
 def _session_has_jump_guard() -> bool:
     """Whether teaching/session.py has the pose-jump guard (it ends a teaching as
     ``failed: localization jumped …``); it is added there, not in the ROS node."""

@@ -31,7 +31,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
             "Run the rospy node virtual_borders: it follows the marker cube shown to the robot's "
             "camera, records the border, merges it into the prior map and publishes the posterior "
             "(/virtual_borders/map), a Nav2-style keepout mask, RViz markers and the teaching state. "
-            "Services ~cancel, ~undo, ~save (std_srvs/Trigger)."
+            "Services ~cancel, ~undo, ~save (std_srvs/Trigger); a border id on the topic ~remove "
+            "(std_msgs/String) removes that border."
         ),
     )
     t.add_argument("ros_args", nargs=argparse.REMAINDER, metavar="ROS_ARG", help=_ROS_ARGS_HELP)
