@@ -179,7 +179,7 @@ class TeachNode:
         self._steady = SteadyWatch(params.stale_timeout)
         self._throttle = KindThrottle(_WARN_PERIOD_S)
         # rospy follows /clock when /use_sim_time was true at init_node, as it reads it there.
-        self._sim_time = rospy.get_param("/use_sim_time", False) is True
+        self._sim_time = bool(rospy.get_param("/use_sim_time", False))
         self._clock_problem = ""
 
         self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
@@ -391,8 +391,8 @@ class TeachNode:
         """Under /use_sim_time, report (log and ~state) when /clock stops, and when it is back."""
         problem = self._steady.clock(ros_now_s, steady)
         if problem:
-            self._warn("/use_sim_time is true", f"no /clock: {problem}; ROS time stands still, the "
-                       "robot is stopped on the steady clock (is the simulator or rosbag running?)")
+            self._warn("/use_sim_time is true", f"no /clock: {problem}; ROS time stands still, stale "
+                       "inputs still stop the robot (steady clock); is the simulator or rosbag running?")
         if bool(problem) != bool(self._clock_problem):
             if not problem:
                 self._rospy.loginfo("/clock is running again")
