@@ -465,3 +465,15 @@ def test_ros_sim_stops_at_the_scenarios_time_limit(graph: dict[str, str], tmp_pa
     assert done.returncode == 1, done.stderr
     assert "trial 0 failed: time limit of 3 s reached" in done.stdout + done.stderr
     assert time.monotonic() - started < TEACHING_S
+
+
+def test_every_node_of_both_launch_files_clears_its_private_parameters() -> None:
+    """sim.launch.xml is run above; teach.launch.xml needs a robot, so its node tags are read."""
+    import xml.etree.ElementTree as ET
+
+    from virtual_borders import ros
+
+    pkg = Path(ros.__file__).resolve().parent
+    for launch in ("teach.launch.xml", "sim.launch.xml"):
+        nodes = ET.parse(pkg / launch).getroot().iter("node")
+        assert all(n.get("clear_params") == "true" for n in nodes), launch
