@@ -475,5 +475,5 @@ def test_every_node_of_both_launch_files_clears_its_private_parameters() -> None
 
     pkg = Path(ros.__file__).resolve().parent
     for launch in ("teach.launch.xml", "sim.launch.xml"):
-        nodes = ET.parse(pkg / launch).getroot().iter("node")
-        assert all(n.get("clear_params") == "true" for n in nodes), launch
+        nodes = list(ET.parse(pkg / launch).getroot().iter("node"))
+        assert nodes and all(n.get("clear_params") == "true" for n in nodes), launch
