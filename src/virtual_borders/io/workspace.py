@@ -111,10 +111,11 @@ def posterior_mode(prior_mode: MapMode, borders: tuple[TaughtBorder, ...]) -> Ma
 
 @contextlib.contextmanager
 def exclusive_lock(path: Path, timeout_s: float = LOCK_TIMEOUT_S) -> Iterator[None]:
-    """Hold an exclusive fcntl lock on ``path`` (created if missing). A holder writes its pid
-    into the file, so a writer that gives up after ``timeout_s`` can name it."""
+    """Hold an exclusive flock on ``path`` (created once, never written: a failed edit must leave
+    the folder byte for byte as it was). A writer that gives up after ``timeout_s`` names the
+    holder, found in /proc/locks by the lock file's inode."""
     try:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666 & ~_umask())
+        fd = os.open(path, os.O_RDONLY | os.O_CREAT, 0o666 & ~_umask())
     except OSError as exc:
         raise OutputError(f"{path}: cannot create the lock file ({exc.strerror or exc})") from None
     try:
@@ -128,26 +129,38 @@ def exclusive_lock(path: Path, timeout_s: float = LOCK_TIMEOUT_S) -> Iterator[No
                 if exc.errno not in (errno.EAGAIN, errno.EACCES):
                     raise OutputError(f"{path}: cannot lock ({exc.strerror or exc})") from None
             if time.monotonic() >= deadline:
-                holder = _read_holder(fd)
                 raise OutputError(
-                    f"{path}: another writer ({holder}) has held the lock for more than {timeout_s:g} s; "
+                    f"{path}: another writer ({lock_holder(fd)}) has held the lock for more than {timeout_s:g} s; "
                     "try again when it has finished"
                 )
             time.sleep(delay)
             delay = min(delay * 2, 0.1)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()}\n".encode(), 0)
         yield
     finally:
         os.close(fd)  # closing releases the lock
 
 
-def _read_holder(fd: int) -> str:
+def lock_holder(fd: int) -> str:
+    """``pid N (command)`` of the process holding a flock on the file open as ``fd``."""
+    st = os.fstat(fd)
+    dev = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
     try:
-        text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+        lines = Path("/proc/locks").read_text().splitlines()
     except OSError:
-        text = ""
-    return text or "unknown process"
+        return "unknown process"
+    for line in lines:
+        parts = line.split()
+        # "1: FLOCK  ADVISORY  WRITE 1234 08:01:5678 0 EOF"; waiters are marked "->".
+        if "->" in parts or len(parts) < 6 or parts[1] != "FLOCK":
+            continue
+        if parts[5] == dev:
+            pid = parts[4]
+            try:
+                name = Path(f"/proc/{pid}/comm").read_text().strip()
+            except OSError:
+                name = ""
+            return f"pid {pid}" + (f" ({name})" if name else "")
+    return "unknown process"
 
 
 def _umask() -> int:
