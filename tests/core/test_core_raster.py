@@ -213,9 +213,7 @@ def test_tiny_polygons_smaller_than_a_cell_match_reference(data: st.DataObject) 
     # Around a cell centre, a grid-line crossing or anywhere, with sub-cell offsets.
     cu = data.draw(st.integers(0, 2 * grid.width).map(lambda k: k / 2.0) | st.floats(0, grid.width))
     cv = data.draw(st.integers(0, 2 * grid.height).map(lambda k: k / 2.0) | st.floats(0, grid.height))
-    offsets = data.draw(
-        st.lists(st.tuples(st.floats(-0.45, 0.45), st.floats(-0.45, 0.45)), min_size=3, max_size=6)
-    )
+    offsets = data.draw(st.lists(st.tuples(st.floats(-0.45, 0.45), st.floats(-0.45, 0.45)), min_size=3, max_size=6))
     uv = [(cu + du, cv + dv) for du, dv in offsets]
     check_against_reference(to_world(grid, uv), grid)
 
@@ -376,10 +374,11 @@ def test_work_is_confined_to_the_bounding_box(data: st.DataObject) -> None:
     full = rasterize(poly, grid)
     if not window.empty:
         np.testing.assert_array_equal(full[window.slices], sub)
-        # Every cell of the window has its centre within the polygon's bounding box.
+        # Every cell of the window has its centre within the polygon's bounding box (along v up
+        # to float rounding of the crossing heights, which decides centres a hair outside it).
         q = np.asarray(uv)
         assert window.col0 + 0.5 >= q[:, 0].min() and window.col1 - 0.5 <= q[:, 0].max()
-        assert window.row0 + 0.5 >= q[:, 1].min() and window.row1 - 0.5 <= q[:, 1].max()
+        assert window.row0 + 0.5 >= q[:, 1].min() - 1e-9 and window.row1 - 0.5 <= q[:, 1].max() + 1e-9
     outside = full.copy()
     outside[window.slices] = False
     assert not outside.any()
@@ -404,3 +403,77 @@ def test_repeated_vertex_of_a_degenerate_polygon_matches_reference() -> None:
     want = reference_mask(polygon, grid)
     assert want.any()  # the case is only meaningful while the reference finds that cell
     check_against_reference(polygon, grid)
+
+
+def test_top_vertex_on_a_centre_rounded_inside_is_decided_like_the_reference() -> None:
+    # Found by hypothesis: the crossing of the edge ending at the top vertex (0.5, 0.5), a cell
+    # centre, is computed as 1.75 * x / x - 1.25, a hair above 0.5, so the reference counts the
+    # centre inside; a bounding window open at the top excluded that row and missed it.
+    grid = OccupancyGrid.filled(1, 1, 0.125)
+    polygon = to_world(grid, [(3.34753026270449, -1.25), (0.0, 0.0), (0.5, 0.5)])
+    assert reference_mask(polygon, grid).all()
+    check_against_reference(polygon, grid)
+
+
+def test_centre_a_hair_below_the_lowest_vertex_is_decided_like_the_reference() -> None:
+    # Found by hypothesis: vertices at v = 3.5 + 4e-16 (0.3 m cells), so centre row 3 (v = 3.5)
+    # lies below the bounding box, yet the rounded crossing height of one edge there is below
+    # 3.5 and the reference counts cell (2, 3) inside. The window's rows now come from the
+    # crossings, not from the vertices.
+    grid = OccupancyGrid.filled(5, 4, 0.3)
+    polygon = to_world(grid, [(0.0, 3.5), (2.5, 3.5), (7.5, 7.0)])
+    assert reference_mask(polygon, grid)[3, 2]
+    check_against_reference(polygon, grid)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.data())
+def test_many_vertex_polygons_match_reference(data: st.DataObject) -> None:
+    # Hundreds of vertices, several per cell: wiggly stars, most edges shorter than a cell.
+    grid = data.draw(st.one_of(exact_grids(), rotated_grids()))
+    n = data.draw(st.integers(50, 600))
+    seed = data.draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    t = np.sort(rng.uniform(0, 2 * math.pi, n))
+    r = rng.uniform(0.2, 1.0, n) * max(grid.width, grid.height) * 0.6
+    c = (rng.uniform(0, grid.width), rng.uniform(0, grid.height))
+    uv = [(c[0] + ri * math.cos(ti), c[1] + ri * math.sin(ti)) for ri, ti in zip(r, t)]
+    check_against_reference(to_world(grid, uv), grid)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.data())
+def test_degenerate_polygons_match_reference(data: st.DataObject) -> None:
+    # Repeated vertices, horizontal and vertical edges along rows and columns of centres, and
+    # vertices exactly on centres, mixed.
+    grid = data.draw(exact_grids())
+    centre_u = st.integers(0, grid.width - 1).map(lambda k: k + 0.5)
+    centre_v = st.integers(0, grid.height - 1).map(lambda k: k + 0.5)
+    pts = data.draw(st.lists(st.tuples(centre_u, centre_v), min_size=2, max_size=8))
+    uv: list[tuple[float, float]] = []
+    for p in pts:
+        uv.append(p)
+        kind = data.draw(st.sampled_from(["repeat", "horizontal", "vertical", "none"]))
+        if kind == "repeat":
+            uv.append(p)
+        elif kind == "horizontal":
+            uv.append((data.draw(centre_u), p[1]))
+        elif kind == "vertical":
+            uv.append((p[0], data.draw(centre_v)))
+    check_against_reference(to_world(grid, uv), grid)
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.data())
+def test_fill_polygon_window_equals_fill_window_of_the_toggles(data: st.DataObject) -> None:
+    from virtual_borders.core.raster import crossing_toggles, fill_polygon_window, fill_window
+
+    grid = data.draw(st.one_of(exact_grids(), rotated_grids()))
+    uv = data.draw(st.one_of(lattice_polygons(grid), float_polygons(grid)))
+    poly = to_world(grid, uv)
+    off, on = np.int8(-1), np.int8(data.draw(st.integers(0, 100)))
+    w1, a = fill_polygon_window(poly, grid, off, on)
+    w2, t = crossing_toggles(poly, grid)
+    b = fill_window(w2, t, off, on)
+    assert w1 == w2 and a.dtype == b.dtype == np.int8
+    np.testing.assert_array_equal(a, b)

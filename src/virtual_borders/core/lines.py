@@ -83,13 +83,13 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
     seg, cols = _expand(c0, c1)
     if len(seg) == 0:
         return seg, cols
-    # Over the columns' neighbourhood [uc - r, uc + r] the segment spans a v-range; a centre of the
+    # Over the columns' neighbourhood [uc - r, uc + r] (plus slack) the segment spans a v-range; a centre of the
     # column within radius of the segment has v within radius of that range.
     uc = cols + 0.5
     sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = (uc - radius - sau) / sdu
-        t2 = (uc + radius - sau) / sdu
+        t1 = (uc - (radius + _SLACK) - sau) / sdu
+        t2 = (uc + (radius + _SLACK) - sau) / sdu
     vertical = sdu == 0
     tlo = np.where(vertical, 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
     thi = np.where(vertical, 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .geometry import FloatArray
 from .grid import OccupancyGrid
 
 BoolArray = NDArray[np.bool_]
@@ -51,25 +52,32 @@ class Window:
 def rasterize(polygon: ArrayLike, grid: OccupancyGrid) -> BoolArray:
     """Boolean mask (H, W) of the cells of ``grid`` whose centres lie inside ``polygon`` (N, 2),
     map frame, metres, implicitly closed, even-odd rule. Parts outside the grid are clipped."""
-    window, rows, cols = _crossings(polygon, grid)
-    # np.empty and zeroing only the cells outside the window, rather than np.zeros and then
-    # writing the window: every byte of the mask is written exactly once.
-    out = np.empty(grid.shape, dtype=np.uint8)
-    _zero_outside(out, window)
-    if not window.empty:
-        _fill(out, window, rows, cols, np.uint8(0), np.uint8(1))
-    return out.view(np.bool_)
+    _, flat = _polygon_runs(polygon, grid, full=True)
+    return _paint(flat, grid.height * grid.width, np.uint8(0), np.uint8(1)).reshape(grid.shape).view(np.bool_)
 
 
 def rasterize_window(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, BoolArray]:
     """The polygon's mask restricted to its bounding box within the grid: (window, mask of the
     window's shape). Fusion works on this window only, so a small border on a large map costs
     little more than the border itself."""
-    window, rows, cols = _crossings(polygon, grid)
-    out = np.empty((_height(window), _width(window)), dtype=np.uint8)
-    if out.size:
-        _fill(out, Window(0, out.shape[0], 0, out.shape[1]), rows, cols, np.uint8(0), np.uint8(1))
-    return window, out.view(np.bool_)
+    window, layer = fill_polygon_window(polygon, grid, np.bool_(False), np.bool_(True))
+    return window, layer
+
+
+def fill_polygon_window(
+    polygon: ArrayLike, grid: OccupancyGrid, outside: np.generic, inside: np.generic
+) -> tuple[Window, NDArray[Any]]:
+    """The polygon's bounding window and that window's cells filled with ``inside`` where the
+    centre is inside the polygon and ``outside`` elsewhere (one-byte numpy scalars of one type):
+    ``fill_window(*crossing_toggles(...))`` in one step, and faster (see ``_polygon_runs``)."""
+    dtype = np.asarray(outside).dtype
+    if dtype.itemsize != 1 or np.asarray(inside).dtype != dtype:
+        raise TypeError(f"fill_polygon_window: expected two one-byte values of one type, got {dtype}")
+    off = np.uint8(np.asarray(outside).view(np.uint8)[()])
+    on = np.uint8(np.asarray(inside).view(np.uint8)[()])
+    window, flat = _polygon_runs(polygon, grid, full=False)
+    bh, bw = _height(window), _width(window)
+    return window, _paint(flat, bh * bw, off, on).reshape(bh, bw).view(dtype)
 
 
 def cell_centre_bounds(lo: float, hi: float, n: int) -> tuple[int, int]:
@@ -90,9 +98,7 @@ def crossing_toggles(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, I
     return window, _odd_multiplicity(flat)
 
 
-def fill_window(
-    window: Window, toggles: IntArray, outside: np.generic, inside: np.generic
-) -> NDArray[Any]:
+def fill_window(window: Window, toggles: IntArray, outside: np.generic, inside: np.generic) -> NDArray[Any]:
     """The window's cells filled with ``inside`` where the centre is inside the polygon and
     ``outside`` elsewhere (both of one numpy scalar type, one byte wide), from
     ``crossing_toggles``."""
@@ -126,23 +132,33 @@ def _crossings(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArra
     centre line, duplicates included (two crossings in one cell cancel; ``_fill`` counts parity).
     A crossing below the window is moved to its row 0 (it flips the whole column); one above it
     is dropped (it flips nothing in the window)."""
+    window, rows, cols, _, _ = _crossings_full(grid.grid_from_world(polygon), grid)
+    return window, rows, cols
+
+
+def _crossings_full(uv: FloatArray, grid: OccupancyGrid) -> tuple[Window, IntArray, IntArray, FloatArray, IntArray]:
+    """``_crossings`` from cell-frame vertices, plus every crossing's height and (absolute)
+    column before the window's rows are applied."""
     # Vertices are used as given: a repeated vertex makes a zero-length edge, which crosses no
     # column, so it changes nothing here nor in the per-point test; removing it first would make
     # a degenerate (two-point) polygon differ from that test where float rounding lets its two
     # opposite edges cross a column at slightly different heights.
-    uv = grid.grid_from_world(polygon)
     nothing = np.zeros(0, dtype=np.int64)
+    nowhere = np.zeros(0, dtype=np.float64)
     if len(uv) < 2:
-        return Window(0, 0, 0, 0), nothing, nothing
+        return Window(0, 0, 0, 0), nothing, nothing, nowhere, nothing
     au = np.ascontiguousarray(uv[:, 0])
     av = np.ascontiguousarray(uv[:, 1])
-    # A centre on the top or right boundary is outside under the half-open rule, so the bounding
-    # box is [min, max) in centres, which cell_centre_bounds computes.
+    # A centre on the right boundary (u = max u) is outside: no edge has an end strictly right
+    # of it, an exact test. So the columns are [min, max) in centres. The rows are not taken
+    # from the vertices: crossing heights are rounded, and a crossing computed a hair beyond the
+    # lowest or highest vertex (found by hypothesis: 1.75 * x / x != 1.75) decides a centre
+    # just outside the bounding box. They are the rows between the lowest and the highest
+    # crossing, below.
     col0, col1 = cell_centre_bounds(float(au.min()), float(au.max()), grid.width)
     row0, row1 = cell_centre_bounds(float(av.min()), float(av.max()), grid.height)
-    window = Window(row0, row1, col0, col1)
-    if window.empty:
-        return window, nothing, nothing
+    if col1 <= col0:
+        return Window(row0, row1, col0, col1), nothing, nothing, nowhere, nothing
     # Edge i runs from b = vertex i - 1 to a = vertex i, as in the reference.
     bu = np.empty_like(au)
     bu[0], bu[1:] = au[-1], au[:-1]
@@ -157,7 +173,7 @@ def _crossings(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArra
     counts = (c_end - c_start).astype(np.int64)
     crossing = np.flatnonzero(counts > 0)
     if len(crossing) == 0:
-        return window, nothing, nothing
+        return Window(row0, row0, col0, col1), nothing, nothing, nowhere, nothing
     counts = counts[crossing]
     first_col = c_start[crossing].astype(np.int64)
     total = int(counts.sum())
@@ -180,10 +196,15 @@ def _crossings(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArra
     # A centre v = iy + 0.5 is above the crossing iff iy >= ceil(vcross - 0.5); such a crossing
     # flips the parity of every centre from that row upwards.
     rows_f = np.ceil(vcross - 0.5)
+    # Centres below every crossing or at or above every one are outside: the rows are
+    # [lowest, highest) crossing row, clipped to the grid.
+    row0 = int(min(max(float(rows_f.min()), 0.0), grid.height))
+    row1 = int(max(min(float(rows_f.max()), grid.height), row0))
+    window = Window(row0, row1, col0, col1)
     rows_f -= row0
     np.maximum(rows_f, 0.0, out=rows_f)
     keep = rows_f < row1 - row0
-    return window, rows_f[keep].astype(np.int64), cols[keep] - col0
+    return window, rows_f[keep].astype(np.int64), cols[keep] - col0, vcross, cols
 
 
 def _odd_multiplicity(sorted_keys: IntArray) -> IntArray:
@@ -204,9 +225,7 @@ def _block_rows(height: int) -> int:
     return max(1, int(np.sqrt(height)))
 
 
-def _fill(
-    out: NDArray[np.uint8], window: Window, rows: IntArray, cols: IntArray, off: np.uint8, on: np.uint8
-) -> None:
+def _fill(out: NDArray[np.uint8], window: Window, rows: IntArray, cols: IntArray, off: np.uint8, on: np.uint8) -> None:
     """Write ``on`` where the centre is inside and ``off`` elsewhere into ``out[window.slices]``
     (``out`` C-contiguous), from the crossings (window-relative rows and cols, duplicates allowed).
 
@@ -263,6 +282,101 @@ def _fill(
         lo, hi = bounds[i], bounds[i + 1]
         if hi > lo:
             buf[flat[lo:hi]] ^= flip
+
+
+def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
+    """A flat array of ``size`` cells from sorted run boundaries (where the state flips along the
+    flat order) and exact corrections (cells, states). np.repeat writes the runs at memset speed."""
+    bounds, fix_cells, fix_states = flat
+    edges = np.empty(len(bounds) + 2, dtype=np.int64)
+    edges[0], edges[-1] = 0, size
+    edges[1:-1] = bounds
+    values = np.empty(len(bounds) + 1, dtype=np.uint8)
+    values[0::2], values[1::2] = off, on
+    out = np.repeat(values, np.diff(edges))
+    if len(fix_cells):
+        out[fix_cells] = np.where(fix_states, on, off)
+    return out
+
+
+def _polygon_runs(
+    polygon: ArrayLike, grid: OccupancyGrid, full: bool
+) -> tuple[Window, tuple[IntArray, IntArray, IntArray]]:
+    """The polygon's window and its mask as runs along the flat (row-major) order of the window
+    (``full=False``) or of the whole grid (``full=True``), plus exact corrections.
+
+    Runs come from the crossings of the edges with the rows' centre lines v = iy + 0.5 (PNPOLY
+    with the ray along +u): a crossing at u_x flips the state of the row's cells from column
+    ceil(u_x - 0.5) on. Each row line meets the closed polygon an even number of times and the
+    cells right of the window are outside, so every row ends outside and the flips of all rows
+    can be laid out along the flat order and written by one np.repeat.
+
+    That row rule is the even-odd rule as the column rule of the reference is, and the two agree
+    on every centre except (a) centres on the boundary, where their half-open tie-breaks differ,
+    and (b) centres within float rounding of an edge. Such a centre p lies within a tiny eta of
+    an edge; then a steep edge (|dv| >= |du|) crosses p's row line within ~3 eta of p, a shallow
+    one crosses p's column line within ~3 eta of p, or one of the edge's ends lies within ~3 eta
+    of p. So the cells where a row crossing, a column crossing or a vertex falls within ``tol``
+    (far above 3 eta) of a cell centre are re-decided by the column rule itself (the parity of
+    the column's crossings at or below the cell, from ``_crossings``); every other cell is
+    already right. For generic polygons there are no such cells and the column crossings are
+    computed only for the edges' tie check."""
+    uv = grid.grid_from_world(polygon)
+    nothing = np.zeros(0, dtype=np.int64)
+    empty = (nothing, nothing, np.zeros(0, dtype=bool))
+    window, rows_c, cols_c, vcross, ccols = _crossings_full(uv, grid)
+    if window.empty:
+        return window, empty
+    bh, bw = _height(window), _width(window)
+    stride = grid.width if full else bw
+    base = window.row0 * stride + window.col0 if full else 0
+    au, av = uv[:, 0], uv[:, 1]
+    bu = np.empty_like(au)
+    bu[0], bu[1:] = au[-1], au[:-1]
+    bv = np.empty_like(av)
+    bv[0], bv[1:] = av[-1], av[:-1]
+    # Rows whose centre line the edge straddles: min <= vc < max.
+    r_start = np.maximum(np.ceil(np.minimum(av, bv) - 0.5), window.row0)
+    r_end = np.minimum(np.ceil(np.maximum(av, bv) - 0.5), window.row1)
+    counts = (r_end - r_start).astype(np.int64)
+    crossing = np.flatnonzero(counts > 0)
+    counts = counts[crossing]
+    total = int(counts.sum())
+    ends = np.cumsum(counts)
+    k = np.repeat(np.arange(len(crossing)), counts)
+    edge = crossing[k]
+    rows = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - r_start[crossing].astype(np.int64), counts)
+    vc = rows + 0.5
+    ucross = (bu - au)[edge] * (vc - av[edge]) / (bv - av)[edge] + au[edge]
+    t = np.clip(np.ceil(ucross - 0.5), window.col0, window.col1).astype(np.int64)
+    keys = np.sort((rows - window.row0) * stride + (t - window.col0) + base)
+    bounds = _odd_multiplicity(keys)
+
+    # Cells where a tie is possible.
+    scale = 1.0 + max(float(np.abs(uv).max()) if len(uv) else 0.0, float(grid.width), float(grid.height))
+    tol = 1e-9 * scale
+    cand_r: list[IntArray] = []
+    cand_c: list[IntArray] = []
+    near = np.abs(ucross - 0.5 - np.round(ucross - 0.5)) <= tol
+    cand_r.append(rows[near])
+    cand_c.append(np.round(ucross[near] - 0.5).astype(np.int64))
+    near = np.abs(vcross - 0.5 - np.round(vcross - 0.5)) <= tol
+    cand_r.append(np.round(vcross[near] - 0.5).astype(np.int64))
+    cand_c.append(ccols[near])
+    near = (np.abs(au - 0.5 - np.round(au - 0.5)) <= tol) & (np.abs(av - 0.5 - np.round(av - 0.5)) <= tol)
+    cand_r.append(np.round(av[near] - 0.5).astype(np.int64))
+    cand_c.append(np.round(au[near] - 0.5).astype(np.int64))
+    cr, cc = np.concatenate(cand_r), np.concatenate(cand_c)
+    ok = (cr >= window.row0) & (cr < window.row1) & (cc >= window.col0) & (cc < window.col1)
+    cr, cc = cr[ok] - window.row0, cc[ok] - window.col0
+    if len(cr) == 0:
+        return window, (bounds, nothing, np.zeros(0, dtype=bool))
+    # The column rule at those cells: parity of the column's crossings at or below the cell.
+    col_keys = np.sort(cols_c * (bh + 1) + rows_c)
+    below = np.searchsorted(col_keys, cc * (bh + 1) + cr, side="right") - np.searchsorted(
+        col_keys, cc * (bh + 1), side="left"
+    )
+    return window, (bounds, cr * stride + cc + base, (below & 1) == 1)
 
 
 def _zero_outside(out: NDArray[np.uint8], window: Window) -> None:
