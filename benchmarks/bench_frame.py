@@ -41,8 +41,9 @@ def floor_texture(intr: CameraIntrinsics, blob_px: int, rng: np.random.Generator
     return np.clip(70 + 0.5 * tex, 0, 255).astype(np.uint8)
 
 
-def render(intr: CameraIntrinsics, cam_from_cube: np.ndarray, layout: CubeLayout, bg: np.ndarray,
-           rng: np.random.Generator) -> np.ndarray:
+def render(
+    intr: CameraIntrinsics, cam_from_cube: np.ndarray, layout: CubeLayout, bg: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
     """The cube's visible faces warped into the frame (pinhole, no distortion), with pixel noise."""
     img = bg.astype(np.float32)
     for face in layout.faces:
@@ -65,8 +66,9 @@ def render(intr: CameraIntrinsics, cam_from_cube: np.ndarray, layout: CubeLayout
     return np.clip(np.rint(img), 0, 255).astype(np.uint8)
 
 
-def frames_along_path(intr: CameraIntrinsics, mount: CameraMount, layout: CubeLayout, blob_px: int,
-                      n: int, rng: np.random.Generator) -> list[np.ndarray]:
+def frames_along_path(
+    intr: CameraIntrinsics, mount: CameraMount, layout: CubeLayout, blob_px: int, n: int, rng: np.random.Generator
+) -> list[np.ndarray]:
     """The blue face turned to the robot, the cube drifting 0.9-1.2 m ahead and +-0.3 m sideways."""
     bg = floor_texture(intr, blob_px, rng)
     out = []
@@ -115,8 +117,10 @@ def main() -> int:
     config = MarkerConfig()
     layout = cube_face_markers(config)
     full = MarkerConfig(roi_tracking=False)
-    print(f"per-frame cost, {intr.width}x{intr.height}, cube ~1 m ahead, {repeat} frames, cv2 {cv2.__version__}, "
-          f"{cv2.getNumThreads()} OpenCV threads")
+    print(
+        f"per-frame cost, {intr.width}x{intr.height}, cube ~1 m ahead, {repeat} frames, cv2 {cv2.__version__}, "
+        f"{cv2.getNumThreads()} OpenCV threads"
+    )
     print(f"{'floor':<22}{'detectMarkers':>15}{'ours':>16}{'ours, full frame':>20}{'headroom @30Hz':>17}")
     worst = 0.0
     for name, blob_px in (("plain-ish (32 px)", 32), ("textured (8 px)", 8)):
@@ -142,8 +146,10 @@ def main() -> int:
             f"   cube seen in {roi.seen}/{repeat + 10} frames"
         )
     verdict = "met" if worst <= TARGET_MS else "NOT met"
-    print(f"target: median <= {TARGET_MS:g} ms per frame (>= {FRAME_BUDGET_MS / TARGET_MS:.1f}x headroom): {verdict} "
-          f"(worst median {worst:.2f} ms)")
+    print(
+        f"target: median <= {TARGET_MS:g} ms per frame (>= {FRAME_BUDGET_MS / TARGET_MS:.1f}x headroom): {verdict} "
+        f"(worst median {worst:.2f} ms)"
+    )
     return 0
 
 

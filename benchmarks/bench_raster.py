@@ -21,6 +21,7 @@ Run: .venv/bin/python benchmarks/bench_raster.py [--repeat 15] [--quick] [--tabl
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import statistics
 import time
@@ -86,14 +87,10 @@ def peak_bytes(fn: Callable[[], object]) -> int:
     return peak
 
 
-def min_ms(fn: Callable[[], object], repeat: int) -> float:
-    """The fastest of ``repeat`` runs: on a shared machine the least disturbed one."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times) * 1e3
+def once_ms(fn: Callable[..., object], *args: object) -> float:
+    t0 = time.perf_counter()
+    fn(*args)
+    return (time.perf_counter() - t0) * 1e3
 
 
 def scaling_table(repeat: int) -> None:
@@ -110,18 +107,19 @@ def scaling_table(repeat: int) -> None:
         radius = side * math.sqrt(0.44 / math.pi)
         a = np.zeros(grid.shape, np.int8)
         b = np.ones(grid.shape, np.int8)
-        floor = min_ms(lambda: np.maximum(a, b, out=a), repeat)
+        floor = min(once_ms(functools.partial(np.maximum, a, b, out=a)) for _ in range(repeat))
         for n in (100, 2000, 20000):
             t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
             poly = np.column_stack([side / 2 + radius * np.cos(t), side / 2 + radius * np.sin(t)])
             pts = [np.round(grid.grid_from_world(poly) - 0.5).astype(np.int32)]
             img = np.zeros(grid.shape, np.uint8)
-            # Interleaved, so that load from other processes hits both alike.
+            # Interleaved, so that load from other processes hits all three alike; the fastest
+            # run of each is the least disturbed one.
             ours, full, cv = [], [], []
             for _ in range(repeat):
-                ours.append(min_ms(lambda: rasterize_window(poly, grid), 1))
-                full.append(min_ms(lambda: rasterize(poly, grid), 1))
-                cv.append(min_ms(lambda: cv2.fillPoly(img, pts, 1), 1))
+                ours.append(once_ms(rasterize_window, poly, grid))
+                full.append(once_ms(rasterize, poly, grid))
+                cv.append(once_ms(cv2.fillPoly, img, pts, 1))
             o, f, c = min(ours), min(full), min(cv)
             print(f"| {n_cells}² | {n:,} | {o:.2f} ms | {f:.2f} ms | {c:.2f} ms | {floor:.2f} ms | {o / c:.2f}x |")
 

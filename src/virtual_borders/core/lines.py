@@ -56,6 +56,7 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     uv = _polyline_cells(grid, polyline, "wall")
     radius = _radius_cells(grid, width)
     mask = np.zeros(grid.shape, dtype=bool)
+    flat = mask.reshape(-1)
     a, b = uv[:-1], uv[1:]
     # Chunks of segments bound the candidate arrays (a few million entries) for wide walls.
     budget = 2_000_000
@@ -66,7 +67,7 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
         stop = int(np.searchsorted(cum, (cum[start - 1] if start else 0.0) + budget, side="right"))
         stop = max(stop, start + 1)
         rows, cols = _wall_candidates(grid, a[start:stop], b[start:stop], radius)
-        mask[rows, cols] = True
+        flat[rows * grid.width + cols] = True
         start = stop
     return mask
 

@@ -215,7 +215,9 @@ def _odd_multiplicity(sorted_keys: IntArray) -> IntArray:
     new[0] = True
     np.not_equal(sorted_keys[1:], sorted_keys[:-1], out=new[1:])
     starts = np.flatnonzero(new)
-    mult = np.diff(starts, append=len(sorted_keys))
+    mult = np.empty(len(starts), dtype=np.int64)
+    mult[:-1] = starts[1:] - starts[:-1]
+    mult[-1] = len(sorted_keys) - starts[-1]
     return sorted_keys[starts[(mult & 1) == 1]]
 
 
@@ -293,7 +295,7 @@ def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, 
     edges[1:-1] = bounds
     values = np.empty(len(bounds) + 1, dtype=np.uint8)
     values[0::2], values[1::2] = off, on
-    out = np.repeat(values, np.diff(edges))
+    out = np.repeat(values, edges[1:] - edges[:-1])
     if len(fix_cells):
         out[fix_cells] = np.where(fix_states, on, off)
     return out
@@ -357,15 +359,18 @@ def _polygon_runs(
     tol = 1e-9 * scale
     cand_r: list[IntArray] = []
     cand_c: list[IntArray] = []
-    near = np.abs(ucross - 0.5 - np.round(ucross - 0.5)) <= tol
+    cell = np.rint(ucross - 0.5)
+    near = np.abs(ucross - 0.5 - cell) <= tol
     cand_r.append(rows[near])
-    cand_c.append(np.round(ucross[near] - 0.5).astype(np.int64))
-    near = np.abs(vcross - 0.5 - np.round(vcross - 0.5)) <= tol
-    cand_r.append(np.round(vcross[near] - 0.5).astype(np.int64))
+    cand_c.append(cell[near].astype(np.int64))
+    cell = np.rint(vcross - 0.5)
+    near = np.abs(vcross - 0.5 - cell) <= tol
+    cand_r.append(cell[near].astype(np.int64))
     cand_c.append(ccols[near])
-    near = (np.abs(au - 0.5 - np.round(au - 0.5)) <= tol) & (np.abs(av - 0.5 - np.round(av - 0.5)) <= tol)
-    cand_r.append(np.round(av[near] - 0.5).astype(np.int64))
-    cand_c.append(np.round(au[near] - 0.5).astype(np.int64))
+    cu, cv = np.rint(au - 0.5), np.rint(av - 0.5)
+    near = (np.abs(au - 0.5 - cu) <= tol) & (np.abs(av - 0.5 - cv) <= tol)
+    cand_r.append(cv[near].astype(np.int64))
+    cand_c.append(cu[near].astype(np.int64))
     cr, cc = np.concatenate(cand_r), np.concatenate(cand_c)
     ok = (cr >= window.row0) & (cr < window.row1) & (cc >= window.col0) & (cc < window.col1)
     cr, cc = cr[ok] - window.row0, cc[ok] - window.col0
