@@ -329,3 +329,15 @@ def test_split_on_the_willow_map() -> None:
         assert "leaks" in str(exc) or "edge" in str(exc)
     else:
         np.testing.assert_array_equal(region, component)
+
+
+def test_sharp_v_line_splits_without_a_false_leak() -> None:
+    # An acute V hanging from the top wall: near its tip, probes beside one arm lie beyond the
+    # other arm; neither side of the split may be reported as leaking.
+    grid = OccupancyGrid(room(40, 30), 1.0)
+    v = np.array([[14.0, 29.0], [20.0, 4.0], [26.0, 29.0]])
+    inner = split_region(grid, v, (20.0, 20.0))
+    outer = split_region(grid, v, (5.5, 5.5))
+    assert not (inner & outer).any()
+    assert inner.sum() > 50 and outer.sum() > 500
+    assert (inner | outer | line_cells(grid, v) | ~passable_cells(grid)).all()

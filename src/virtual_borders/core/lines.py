@@ -322,8 +322,13 @@ def split_region(
 
 
 def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: BoolArray) -> bool:
-    """Whether the region holds cells on both sides of the line: probes 1.5 cells either side of
-    every segment, every cell along it; probes on line cells are skipped."""
+    """Whether the region holds the cells on both sides of the line at one place along it.
+
+    Sample points run along every segment, one per cell, keeping 2 cells away from the ends of
+    segments longer than 6 cells (short ones keep their midpoint), and each is probed 1.5 cells
+    either side, off the line's cells. The region leaks iff both probes of one point are in it:
+    a pair, not any left and any right probe, so that a probe that a sharp bend of the line puts
+    on the far side of the next segment cannot raise a false alarm on its own."""
     a, b = uv[:-1], uv[1:]
     d = b - a
     length = np.hypot(d[:, 0], d[:, 1])
@@ -331,19 +336,20 @@ def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, 
     a, d, length = a[ok], d[ok], length[ok]
     if len(a) == 0:
         return False
-    n = np.maximum(np.ceil(length).astype(np.int64), 1)
+    margin = np.where(length > 6.0, 2.0, length / 2)
+    n = np.maximum(np.floor(length - 2 * margin).astype(np.int64) + 1, 1)
     k = np.repeat(np.arange(len(a)), n)
-    frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / n[k]
-    pts = a[k] + frac[:, None] * d[k]
+    step = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    along = np.minimum(margin[k] + step, length[k] - margin[k])
+    pts = a[k] + (along / length[k])[:, None] * d[k]
     normal = np.column_stack([-d[k, 1], d[k, 0]]) / length[k, None]
-    sides = []
+    hits = []
     for sign in (1.0, -1.0):
         q = np.floor(pts + sign * 1.5 * normal).astype(np.int64)
         on = (q[:, 0] >= 0) & (q[:, 0] < grid.width) & (q[:, 1] >= 0) & (q[:, 1] < grid.height)
-        q = q[on]
-        q = q[~line[q[:, 1], q[:, 0]]]
-        sides.append(bool(region[q[:, 1], q[:, 0]].any()))
-    return sides[0] and sides[1]
+        qx, qy = np.where(on, q[:, 0], 0), np.where(on, q[:, 1], 0)
+        hits.append(on & ~line[qy, qx] & region[qy, qx])
+    return bool((hits[0] & hits[1]).any())
 
 
 # ---------------------------------------------------------------------------------------------
