@@ -6,7 +6,7 @@
    a. a 10 m room of a building-like floor (rooms with doorways) cut off by a line across its
       doorway, the line's ends extended to the jambs (extension included in the time);
    b. the worst case: the line splits one 100 m hall in two, so the region is half the map.
-   Target: <= 100 ms.
+   Target: <= 100 ms. (The fill labels runs of free cells, not cells: see core/lines.component_of.)
 
 Run: .venv/bin/python benchmarks/bench_lines.py [--repeat 7]
 """

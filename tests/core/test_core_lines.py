@@ -18,6 +18,7 @@ from virtual_borders.core.geometry import Pose2D, point_segment_distances
 from virtual_borders.core.grid import OCCUPIED, OccupancyGrid
 from virtual_borders.core.lines import (
     Extension,
+    component_of,
     extend_ends,
     line_cells,
     passable_cells,
@@ -183,6 +184,18 @@ def test_a_segment_supercover_is_4_connected(seed: int) -> None:
         a, b = np.round(a * 10) / 10, np.round(b * 10) / 10
     _, n = ndimage.label(line_cells(grid, np.array([a, b])), structure=ndimage.generate_binary_structure(2, 1))
     assert n == 1
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), conn=st.sampled_from([4, 8]), density=st.floats(0.05, 0.7))
+def test_component_of_equals_ndimage_label(seed: int, conn: int, density: float) -> None:
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 30)), int(rng.integers(1, 30))
+    free = rng.random((h, w)) > density
+    r, c = int(rng.integers(0, h)), int(rng.integers(0, w))
+    labels, _ = ndimage.label(free, structure=ndimage.generate_binary_structure(2, 1 if conn == 4 else 2))
+    want = (labels == labels[r, c]) & free[r, c]
+    np.testing.assert_array_equal(component_of(free, r, c, conn), want)
 
 
 def room(width: int = 40, height: int = 30) -> NDArray[np.int8]:

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import BorderError
 from .geometry import FloatArray, as_points
@@ -274,8 +275,9 @@ def split_region(
     line (it reaches cells on both sides of the line, so the line does not split the room: extend
     its ends to the walls first, see ``extend_ends``).
 
-    The fill is ``scipy.ndimage.label`` on a window around the seed, grown (doubled) while the
-    seed's component touches the window's border, so a room costs about its own size.
+    The fill (``component_of``, a library labelling of the free cells' runs) works on a window
+    around the seed, grown (doubled) while the seed's component touches the window's border, so
+    a room costs about its own size.
     """
     if connectivity not in (4, 8):
         raise BorderError(f"split: connectivity must be 4 or 8, got {connectivity}")
@@ -292,7 +294,6 @@ def split_region(
     d = grid.data
     if not (0 <= d[sy, sx] < threshold):
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is on an occupied or unknown cell")
-    structure = ndimage.generate_binary_structure(2, 1 if connectivity == 4 else 2)
     h, w = grid.shape
     half = 64
     while True:
@@ -300,8 +301,7 @@ def split_region(
         c0, c1 = max(0, sx - half), min(w, sx + half + 1)
         win = d[r0:r1, c0:c1]
         free = (win >= 0) & (win < threshold) & ~line[r0:r1, c0:c1]
-        labels, _ = ndimage.label(free, structure=structure)
-        region = labels == labels[sy - r0, sx - c0]
+        region = component_of(free, sy - r0, sx - c0, connectivity)
         # The component is complete unless it touches a window side that is not the map's edge.
         rims = ((r0 > 0, region[0]), (r1 < h, region[-1]), (c0 > 0, region[:, 0]), (c1 < w, region[:, -1]))
         if not any(inner and rim.any() for inner, rim in rims):
@@ -319,6 +319,50 @@ def split_region(
             "extend the line's ends to the walls"
         )
     return out
+
+
+def component_of(free: BoolArray, row: int, col: int, connectivity: int = 4) -> BoolArray:
+    """The connected component of ``free`` (H, W) holding cell (row, col), 4- or 8-connected.
+
+    Labelled on runs, not cells: each row's maximal runs of free cells are the nodes, runs of
+    adjacent rows that overlap (share a column, or touch diagonally for 8) are the edges, and
+    ``scipy.sparse.csgraph.connected_components`` labels that graph. A map row holds a few runs
+    where it holds thousands of cells, so this costs one vectorised pass to find the runs plus a
+    graph of runs, well under ``scipy.ndimage.label`` of the cells, and the component is written
+    back by one np.repeat."""
+    h, w = free.shape
+    if not free[row, col]:
+        return np.zeros((h, w), dtype=bool)
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = free
+    steps = np.diff(padded, axis=1)  # +1 where a run starts, -1 just after it ends
+    flat = np.flatnonzero(steps)
+    rows, cols = np.divmod(flat, w + 1)
+    starts = steps.reshape(-1)[flat] == 1
+    run_row, run_start, run_end = rows[starts], cols[starts], cols[~starts]  # [start, end)
+    n = len(run_row)
+    # Runs i of row r - 1 meeting run j of row r: start_i < end_j + g and end_i + g > start_j,
+    # g = 0 (share a column) or 1 (also touch at a corner). Keys sort runs by (row, column).
+    g = 0 if connectivity == 4 else 1
+    stride = w + 2
+    end_keys = run_row * stride + run_end
+    start_keys = run_row * stride + run_start
+    first = np.searchsorted(end_keys, (run_row - 1) * stride + run_start - g, side="right")
+    last = np.searchsorted(start_keys, (run_row - 1) * stride + run_end + g, side="left")
+    count = np.maximum(last - first, 0)
+    j = np.repeat(np.arange(n), count)
+    i = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count) + np.repeat(first, count)
+    graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    seed_run = int(np.searchsorted(start_keys, row * stride + col, side="right")) - 1
+    chosen = np.flatnonzero(label == label[seed_run])
+    bounds = np.empty(2 * len(chosen) + 2, dtype=np.int64)
+    bounds[0], bounds[-1] = 0, h * w
+    bounds[1:-1:2] = run_row[chosen] * w + run_start[chosen]
+    bounds[2:-1:2] = run_row[chosen] * w + run_end[chosen]
+    values = np.zeros(len(bounds) - 1, dtype=np.uint8)
+    values[1::2] = 1
+    return np.repeat(values, bounds[1:] - bounds[:-1]).reshape(h, w).view(np.bool_)
 
 
 def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: BoolArray) -> bool:
