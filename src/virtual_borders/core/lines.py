@@ -152,6 +152,13 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     4- or 8-connected fill can cross it."""
     uv = _polyline_cells(grid, polyline, "line")
     mask = np.zeros(grid.shape, dtype=bool)
+    rows, cols = _supercover(grid, uv)
+    mask[rows, cols] = True
+    return mask
+
+
+def _supercover(grid: OccupancyGrid, uv: FloatArray) -> tuple[IntArray, IntArray]:
+    """(rows, cols) of ``line_cells`` (duplicates allowed), from cell-frame vertices."""
     a, b = uv[:-1], uv[1:]
     au, av, bu, bv = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
     du, dv = bu - au, bv - av
@@ -161,7 +168,7 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     c1 = np.minimum(np.floor(umax + _SLACK), grid.width - 1.0)
     seg, cols = _expand(c0, c1)
     if len(seg) == 0:
-        return mask
+        return seg, cols
     x0 = np.maximum(cols.astype(np.float64), umin[seg])
     x1 = np.minimum(cols + 1.0, umax[seg])
     sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
@@ -174,8 +181,7 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     r0 = np.maximum(np.ceil(vlo - _SLACK) - 1, 0.0)
     r1 = np.minimum(np.floor(vhi + _SLACK), grid.height - 1.0)
     pair, rows = _expand(r0, r1)
-    mask[rows, cols[pair]] = True
-    return mask
+    return rows, cols[pair]
 
 
 @dataclass(frozen=True)
@@ -288,31 +294,41 @@ def split_region(
     sx, sy = (int(v) for v in grid.cell_from_world(s)[0])
     if not (0 <= sx < grid.width and 0 <= sy < grid.height):
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is off the map")
-    line = line_cells(grid, polyline)
+    line_rows, line_cols = _supercover(grid, uv)
+    line = np.zeros(grid.shape, dtype=bool)
+    line[line_rows, line_cols] = True
     if line[sy, sx]:
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) lies on the line; put it clearly on one side")
-    d = grid.data
-    if not (0 <= d[sy, sx] < threshold):
+    if not 0 <= threshold <= 127:
+        raise BorderError(f"split: obstacle threshold must be in 0..127, got {threshold}")
+    # As uint8, unknown (-1) is 255, so one comparison keeps the known cells below the threshold.
+    passable = grid.data.view(np.uint8)
+    if not passable[sy, sx] < threshold:
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is on an occupied or unknown cell")
     h, w = grid.shape
     half = 64
     while True:
         r0, r1 = max(0, sy - half), min(h, sy + half + 1)
         c0, c1 = max(0, sx - half), min(w, sx + half + 1)
-        win = d[r0:r1, c0:c1]
-        free = (win >= 0) & (win < threshold) & ~line[r0:r1, c0:c1]
+        free = passable[r0:r1, c0:c1] < threshold
+        inside = (line_rows >= r0) & (line_rows < r1) & (line_cols >= c0) & (line_cols < c1)
+        free[line_rows[inside] - r0, line_cols[inside] - c0] = False
         region = component_of(free, sy - r0, sx - c0, connectivity)
         # The component is complete unless it touches a window side that is not the map's edge.
         rims = ((r0 > 0, region[0]), (r1 < h, region[-1]), (c0 > 0, region[:, 0]), (c1 < w, region[:, -1]))
         if not any(inner and rim.any() for inner, rim in rims):
             break
-        half *= 2
+        # Grow four-fold in area; once past a quarter of the map, take the whole map at once.
+        half = max(h, w) if 16 * half * half > h * w else 2 * half
     if any(not inner and rim.any() for inner, rim in rims):
         raise BorderError(
             "split: the region from the seed reaches the edge of the map, so the walls and the line do not enclose it"
         )
-    out = np.zeros(grid.shape, dtype=bool)
-    out[r0:r1, c0:c1] = region
+    if (r0, r1, c0, c1) == (0, h, 0, w):
+        out = region
+    else:
+        out = np.zeros(grid.shape, dtype=bool)
+        out[r0:r1, c0:c1] = region
     if _reaches_both_sides(grid, uv, out, line):
         raise BorderError(
             "split: the region from the seed leaks round an end of the line to its other side; "
