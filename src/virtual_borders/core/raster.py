@@ -8,12 +8,15 @@ heights v_k; a centre is inside iff an odd number of the v_k lie above it. Each 
 therefore toggles the inside state of every cell above it, so a running XOR up each column of a
 sparse toggle image gives the mask.
 
-Cost. The crossings of all edges are computed at once with numpy (one entry per edge and column
-it spans), so that part grows with the vertex count plus the polygon's width in cells. The
-running XOR is the rest, and it is done so that every cell of the bounding window is written
-once and nothing else is: see ``_fill``. Together this stays within a small factor of
-``cv2.fillPoly`` (which is inexact: it rounds vertices to cells and fills by its own rule) from
-100 to 20 000 vertices; ``benchmarks/bench_raster.py`` prints the table.
+Cost. The crossings of all edges are computed at once with numpy (one entry per edge and cell
+column or row it spans), so that part grows with the vertex count plus the polygon's size in
+cells, never with a loop over edges or cells. ``rasterize``, ``rasterize_window`` and
+``fill_polygon_window`` then write the mask as runs along the rows with one np.repeat (memset
+speed) and re-decide by the column rule the few cells where the row and column rules could
+disagree (see ``_polygon_runs``). ``fill_window``, which only has the column toggles, runs the
+XOR up the columns in blocks (see ``_fill``). ``cv2.fillPoly`` (inexact: it rounds vertices to
+cells and fills by its own rule) is the yardstick; ``benchmarks/bench_raster.py`` prints the
+table.
 """
 
 from __future__ import annotations
@@ -382,14 +385,3 @@ def _polygon_runs(
         col_keys, cc * (bh + 1), side="left"
     )
     return window, (bounds, cr * stride + cc + base, (below & 1) == 1)
-
-
-def _zero_outside(out: NDArray[np.uint8], window: Window) -> None:
-    """Zero every cell of ``out`` outside ``window`` (four bands around it)."""
-    if window.empty:
-        out.fill(0)
-        return
-    out[: window.row0] = 0
-    out[window.row1 :] = 0
-    out[window.row0 : window.row1, : window.col0] = 0
-    out[window.row0 : window.row1, window.col1 :] = 0
