@@ -18,6 +18,7 @@ from virtual_borders.core.geometry import Pose2D, point_segment_distances
 from virtual_borders.core.grid import OCCUPIED, OccupancyGrid
 from virtual_borders.core.lines import (
     Extension,
+    component_of,
     extend_ends,
     line_cells,
     passable_cells,
@@ -185,6 +186,18 @@ def test_a_segment_supercover_is_4_connected(seed: int) -> None:
     assert n == 1
 
 
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), conn=st.sampled_from([4, 8]), density=st.floats(0.05, 0.7))
+def test_component_of_equals_ndimage_label(seed: int, conn: int, density: float) -> None:
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 30)), int(rng.integers(1, 30))
+    free = rng.random((h, w)) > density
+    r, c = int(rng.integers(0, h)), int(rng.integers(0, w))
+    labels, _ = ndimage.label(free, structure=ndimage.generate_binary_structure(2, 1 if conn == 4 else 2))
+    want = (labels == labels[r, c]) & free[r, c]
+    np.testing.assert_array_equal(component_of(free, r, c, conn), want)
+
+
 def room(width: int = 40, height: int = 30) -> NDArray[np.int8]:
     d = np.zeros((height, width), dtype=np.int8)
     d[0, :] = d[-1, :] = d[:, 0] = d[:, -1] = OCCUPIED
@@ -329,3 +342,15 @@ def test_split_on_the_willow_map() -> None:
         assert "leaks" in str(exc) or "edge" in str(exc)
     else:
         np.testing.assert_array_equal(region, component)
+
+
+def test_sharp_v_line_splits_without_a_false_leak() -> None:
+    # An acute V hanging from the top wall: near its tip, probes beside one arm lie beyond the
+    # other arm; neither side of the split may be reported as leaking.
+    grid = OccupancyGrid(room(40, 30), 1.0)
+    v = np.array([[14.0, 29.0], [20.0, 4.0], [26.0, 29.0]])
+    inner = split_region(grid, v, (20.0, 20.0))
+    outer = split_region(grid, v, (5.5, 5.5))
+    assert not (inner & outer).any()
+    assert inner.sum() > 50 and outer.sum() > 500
+    assert (inner | outer | line_cells(grid, v) | ~passable_cells(grid)).all()

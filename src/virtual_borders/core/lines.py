@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from ..errors import BorderError
 from .geometry import FloatArray, as_points
@@ -56,6 +57,7 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     uv = _polyline_cells(grid, polyline, "wall")
     radius = _radius_cells(grid, width)
     mask = np.zeros(grid.shape, dtype=bool)
+    flat = mask.reshape(-1)
     a, b = uv[:-1], uv[1:]
     # Chunks of segments bound the candidate arrays (a few million entries) for wide walls.
     budget = 2_000_000
@@ -66,7 +68,7 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
         stop = int(np.searchsorted(cum, (cum[start - 1] if start else 0.0) + budget, side="right"))
         stop = max(stop, start + 1)
         rows, cols = _wall_candidates(grid, a[start:stop], b[start:stop], radius)
-        mask[rows, cols] = True
+        flat[rows * grid.width + cols] = True
         start = stop
     return mask
 
@@ -83,13 +85,13 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
     seg, cols = _expand(c0, c1)
     if len(seg) == 0:
         return seg, cols
-    # Over the columns' neighbourhood [uc - r, uc + r] the segment spans a v-range; a centre of the
+    # Over the columns' neighbourhood [uc - r, uc + r] (plus slack) the segment spans a v-range; a centre of the
     # column within radius of the segment has v within radius of that range.
     uc = cols + 0.5
     sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t1 = (uc - radius - sau) / sdu
-        t2 = (uc + radius - sau) / sdu
+        t1 = (uc - (radius + _SLACK) - sau) / sdu
+        t2 = (uc + (radius + _SLACK) - sau) / sdu
     vertical = sdu == 0
     tlo = np.where(vertical, 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
     thi = np.where(vertical, 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
@@ -150,6 +152,13 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     4- or 8-connected fill can cross it."""
     uv = _polyline_cells(grid, polyline, "line")
     mask = np.zeros(grid.shape, dtype=bool)
+    rows, cols = _supercover(grid, uv)
+    mask[rows, cols] = True
+    return mask
+
+
+def _supercover(grid: OccupancyGrid, uv: FloatArray) -> tuple[IntArray, IntArray]:
+    """(rows, cols) of ``line_cells`` (duplicates allowed), from cell-frame vertices."""
     a, b = uv[:-1], uv[1:]
     au, av, bu, bv = a[:, 0], a[:, 1], b[:, 0], b[:, 1]
     du, dv = bu - au, bv - av
@@ -159,7 +168,7 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     c1 = np.minimum(np.floor(umax + _SLACK), grid.width - 1.0)
     seg, cols = _expand(c0, c1)
     if len(seg) == 0:
-        return mask
+        return seg, cols
     x0 = np.maximum(cols.astype(np.float64), umin[seg])
     x1 = np.minimum(cols + 1.0, umax[seg])
     sdu, sau, sav, sdv = du[seg], au[seg], av[seg], dv[seg]
@@ -172,8 +181,7 @@ def line_cells(grid: OccupancyGrid, polyline: ArrayLike) -> BoolArray:
     r0 = np.maximum(np.ceil(vlo - _SLACK) - 1, 0.0)
     r1 = np.minimum(np.floor(vhi + _SLACK), grid.height - 1.0)
     pair, rows = _expand(r0, r1)
-    mask[rows, cols[pair]] = True
-    return mask
+    return rows, cols[pair]
 
 
 @dataclass(frozen=True)
@@ -273,8 +281,9 @@ def split_region(
     line (it reaches cells on both sides of the line, so the line does not split the room: extend
     its ends to the walls first, see ``extend_ends``).
 
-    The fill is ``scipy.ndimage.label`` on a window around the seed, grown (doubled) while the
-    seed's component touches the window's border, so a room costs about its own size.
+    The fill (``component_of``, a library labelling of the free cells' runs) works on a window
+    around the seed, grown (doubled) while the seed's component touches the window's border, so
+    a room costs about its own size.
     """
     if connectivity not in (4, 8):
         raise BorderError(f"split: connectivity must be 4 or 8, got {connectivity}")
@@ -285,33 +294,41 @@ def split_region(
     sx, sy = (int(v) for v in grid.cell_from_world(s)[0])
     if not (0 <= sx < grid.width and 0 <= sy < grid.height):
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is off the map")
-    line = line_cells(grid, polyline)
+    line_rows, line_cols = _supercover(grid, uv)
+    line = np.zeros(grid.shape, dtype=bool)
+    line[line_rows, line_cols] = True
     if line[sy, sx]:
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) lies on the line; put it clearly on one side")
-    d = grid.data
-    if not (0 <= d[sy, sx] < threshold):
+    if not 0 <= threshold <= 127:
+        raise BorderError(f"split: obstacle threshold must be in 0..127, got {threshold}")
+    # As uint8, unknown (-1) is 255, so one comparison keeps the known cells below the threshold.
+    passable = grid.data.view(np.uint8)
+    if not passable[sy, sx] < threshold:
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is on an occupied or unknown cell")
-    structure = ndimage.generate_binary_structure(2, 1 if connectivity == 4 else 2)
     h, w = grid.shape
     half = 64
     while True:
         r0, r1 = max(0, sy - half), min(h, sy + half + 1)
         c0, c1 = max(0, sx - half), min(w, sx + half + 1)
-        win = d[r0:r1, c0:c1]
-        free = (win >= 0) & (win < threshold) & ~line[r0:r1, c0:c1]
-        labels, _ = ndimage.label(free, structure=structure)
-        region = labels == labels[sy - r0, sx - c0]
+        free = passable[r0:r1, c0:c1] < threshold
+        inside = (line_rows >= r0) & (line_rows < r1) & (line_cols >= c0) & (line_cols < c1)
+        free[line_rows[inside] - r0, line_cols[inside] - c0] = False
+        region = component_of(free, sy - r0, sx - c0, connectivity)
         # The component is complete unless it touches a window side that is not the map's edge.
         rims = ((r0 > 0, region[0]), (r1 < h, region[-1]), (c0 > 0, region[:, 0]), (c1 < w, region[:, -1]))
         if not any(inner and rim.any() for inner, rim in rims):
             break
-        half *= 2
+        # Grow four-fold in area; once past a quarter of the map, take the whole map at once.
+        half = max(h, w) if 16 * half * half > h * w else 2 * half
     if any(not inner and rim.any() for inner, rim in rims):
         raise BorderError(
             "split: the region from the seed reaches the edge of the map, so the walls and the line do not enclose it"
         )
-    out = np.zeros(grid.shape, dtype=bool)
-    out[r0:r1, c0:c1] = region
+    if (r0, r1, c0, c1) == (0, h, 0, w):
+        out = region
+    else:
+        out = np.zeros(grid.shape, dtype=bool)
+        out[r0:r1, c0:c1] = region
     if _reaches_both_sides(grid, uv, out, line):
         raise BorderError(
             "split: the region from the seed leaks round an end of the line to its other side; "
@@ -320,9 +337,58 @@ def split_region(
     return out
 
 
+def component_of(free: BoolArray, row: int, col: int, connectivity: int = 4) -> BoolArray:
+    """The connected component of ``free`` (H, W) holding cell (row, col), 4- or 8-connected.
+
+    Labelled on runs, not cells: each row's maximal runs of free cells are the nodes, runs of
+    adjacent rows that overlap (share a column, or touch diagonally for 8) are the edges, and
+    ``scipy.sparse.csgraph.connected_components`` labels that graph. A map row holds a few runs
+    where it holds thousands of cells, so this costs one vectorised pass to find the runs plus a
+    graph of runs, well under ``scipy.ndimage.label`` of the cells, and the component is written
+    back by one np.repeat."""
+    h, w = free.shape
+    if not free[row, col]:
+        return np.zeros((h, w), dtype=bool)
+    padded = np.zeros((h, w + 2), dtype=np.int8)
+    padded[:, 1:-1] = free
+    steps = np.diff(padded, axis=1)  # +1 where a run starts, -1 just after it ends
+    flat = np.flatnonzero(steps)
+    rows, cols = np.divmod(flat, w + 1)
+    starts = steps.reshape(-1)[flat] == 1
+    run_row, run_start, run_end = rows[starts], cols[starts], cols[~starts]  # [start, end)
+    n = len(run_row)
+    # Runs i of row r - 1 meeting run j of row r: start_i < end_j + g and end_i + g > start_j,
+    # g = 0 (share a column) or 1 (also touch at a corner). Keys sort runs by (row, column).
+    g = 0 if connectivity == 4 else 1
+    stride = w + 2
+    end_keys = run_row * stride + run_end
+    start_keys = run_row * stride + run_start
+    first = np.searchsorted(end_keys, (run_row - 1) * stride + run_start - g, side="right")
+    last = np.searchsorted(start_keys, (run_row - 1) * stride + run_end + g, side="left")
+    count = np.maximum(last - first, 0)
+    j = np.repeat(np.arange(n), count)
+    i = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count) + np.repeat(first, count)
+    graph = coo_matrix((np.ones(len(i), dtype=np.int8), (i, j)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    seed_run = int(np.searchsorted(start_keys, row * stride + col, side="right")) - 1
+    chosen = np.flatnonzero(label == label[seed_run])
+    bounds = np.empty(2 * len(chosen) + 2, dtype=np.int64)
+    bounds[0], bounds[-1] = 0, h * w
+    bounds[1:-1:2] = run_row[chosen] * w + run_start[chosen]
+    bounds[2:-1:2] = run_row[chosen] * w + run_end[chosen]
+    values = np.zeros(len(bounds) - 1, dtype=np.uint8)
+    values[1::2] = 1
+    return np.repeat(values, bounds[1:] - bounds[:-1]).reshape(h, w).view(np.bool_)
+
+
 def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: BoolArray) -> bool:
-    """Whether the region holds cells on both sides of the line: probes 1.5 cells either side of
-    every segment, every cell along it; probes on line cells are skipped."""
+    """Whether the region holds the cells on both sides of the line at one place along it.
+
+    Sample points run along every segment, one per cell, keeping 2 cells away from the ends of
+    segments longer than 6 cells (short ones keep their midpoint), and each is probed 1.5 cells
+    either side, off the line's cells. The region leaks iff both probes of one point are in it:
+    a pair, not any left and any right probe, so that a probe that a sharp bend of the line puts
+    on the far side of the next segment cannot raise a false alarm on its own."""
     a, b = uv[:-1], uv[1:]
     d = b - a
     length = np.hypot(d[:, 0], d[:, 1])
@@ -330,19 +396,20 @@ def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, 
     a, d, length = a[ok], d[ok], length[ok]
     if len(a) == 0:
         return False
-    n = np.maximum(np.ceil(length).astype(np.int64), 1)
+    margin = np.where(length > 6.0, 2.0, length / 2)
+    n = np.maximum(np.floor(length - 2 * margin).astype(np.int64) + 1, 1)
     k = np.repeat(np.arange(len(a)), n)
-    frac = (np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n) + 0.5) / n[k]
-    pts = a[k] + frac[:, None] * d[k]
+    step = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    along = np.minimum(margin[k] + step, length[k] - margin[k])
+    pts = a[k] + (along / length[k])[:, None] * d[k]
     normal = np.column_stack([-d[k, 1], d[k, 0]]) / length[k, None]
-    sides = []
+    hits = []
     for sign in (1.0, -1.0):
         q = np.floor(pts + sign * 1.5 * normal).astype(np.int64)
         on = (q[:, 0] >= 0) & (q[:, 0] < grid.width) & (q[:, 1] >= 0) & (q[:, 1] < grid.height)
-        q = q[on]
-        q = q[~line[q[:, 1], q[:, 0]]]
-        sides.append(bool(region[q[:, 1], q[:, 0]].any()))
-    return sides[0] and sides[1]
+        qx, qy = np.where(on, q[:, 0], 0), np.where(on, q[:, 1], 0)
+        hits.append(on & ~line[qy, qx] & region[qy, qx])
+    return bool((hits[0] & hits[1]).any())
 
 
 # ---------------------------------------------------------------------------------------------
