@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 
 from ..border import Border, KeepOffSide
 from ..grid import UNKNOWN, OccupancyGrid
-from ..raster import Window, crossing_toggles, fill_window, rasterize_window
+from ..raster import Window, fill_polygon_window, rasterize_window
 from . import Drawing
 
 
@@ -19,16 +19,18 @@ class PolygonKind:
     affects_occupancy = True
 
     def raise_into(self, out: NDArray[np.int8], grid: OccupancyGrid, border: Border, value: np.int8) -> None:
-        window, toggles = crossing_toggles(border.polygon, grid)
-        if window.empty or len(toggles) == 0:
-            return  # no cell centre inside: the border changes nothing (callers refuse it first)
         # The window holds ``value`` on kept-off cells and UNKNOWN (-1, below every valid cell
         # value) elsewhere, so one plain np.maximum merges it: cheaper than a masked maximum.
         keep_off = np.int8(UNKNOWN)
         if border.side is KeepOffSide.INSIDE:
-            layer = fill_window(window, toggles, keep_off, value)
+            window, layer = fill_polygon_window(border.polygon, grid, keep_off, value)
         else:
-            layer = fill_window(window, toggles, value, keep_off)
+            window, layer = fill_polygon_window(border.polygon, grid, value, keep_off)
+        if window.empty:
+            return  # no cell centre inside: the border changes nothing (callers refuse it first)
+        if border.side is KeepOffSide.OUTSIDE:
+            if not np.any(layer == keep_off):
+                return  # no cell centre inside: ignored, as a keep-off area would be
             _raise_outside_window(out, window, value)
         view = out[window.slices]
         np.maximum(view, layer, out=view)
