@@ -386,10 +386,17 @@ def test_nav2_mask_over_a_map_is_refused(
     assert snapshot(tmp_path) == before
 
 
-@pytest.mark.parametrize("polygon", ["5,5 6,5 6,6", "-3,-3 -1,-3 -1,-1 -3,-1", "0.01,0.01 0.02,0.01 0.02,0.02"])
+@pytest.mark.parametrize(
+    ("polygon", "why"),
+    [
+        ("5,5 6,5 6,6", "wholly outside"),
+        ("-3,-3 -1,-3 -1,-1 -3,-1", "wholly outside"),
+        ("0.01,0.01 0.02,0.01 0.02,0.02", "smaller than a cell"),
+    ],
+)
 @pytest.mark.parametrize("side", ["inside", "outside"])
-def test_polygon_wholly_outside_the_map_is_an_error_and_writes_nothing(
-    tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str], polygon: str, side: str
+def test_polygon_wholly_outside_the_map_or_too_small_is_an_error_and_writes_nothing(
+    tmp_path: Path, prior_yaml: Path, capsys: pytest.CaptureFixture[str], polygon: str, why: str, side: str
 ) -> None:
     # The last polygon is on the map but holds no cell centre (centres sit at 0.025 + k * 0.05):
     # "too small" and "wholly outside" are told apart, both exit 2.
@@ -397,9 +404,7 @@ def test_polygon_wholly_outside_the_map_is_an_error_and_writes_nothing(
     rc, _, err = run(apply_args(prior_yaml, tmp_path / "out.yaml", polygon, "--keep-off", side), capsys)
     assert rc == 2
     assert_one_line_error(err, "--polygon")
-    assert "lab.yaml" in err
-    assert ("no cell centre" in err) == polygon.startswith("0.01"), err
-    assert ("wholly outside" in err) != polygon.startswith("0.01"), err
+    assert why in err and "lab.yaml" in err
     assert snapshot(tmp_path) == before
 
 

@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
-from ..core.border import Border, KeepOffSide
+from ..core.border import Border, KeepOffSide, check_simple, polygon_miss
 from ..core.fusion import border_cells
-from ..core.grid import OccupancyGrid
+from ..core.geometry import distance_to_polyline
 from ..errors import BorderError, ConfigError
 
 
@@ -115,10 +115,16 @@ def cmd_apply(args: argparse.Namespace) -> int:
             border = Border(polygon, np.array(parse_point(args.seed, "--seed")), value=args.value, source=source)
         else:
             border = Border.with_side(polygon, KeepOffSide(args.keep_off), value=args.value, source=source)
+        check_simple(border.polygon, "border polygon")
     except BorderError as exc:
         raise BorderError(f"argument --polygon: {exc}") from None
+    if args.seed is not None and distance_to_polyline(border.seed, border.polygon) < 0.5 * ws.prior.resolution:
+        raise BorderError(f"argument --seed: expected a point at least half a cell ({0.5 * ws.prior.resolution:g} m) "
+                          f"from the border line, got {args.seed!r}; which side it means is ambiguous")
     border = border.replace(created=time.time())
-    check_on_map(ws.prior, border, str(args.prior))
+    if border_cells(ws.prior, border) == 0:
+        miss = polygon_miss(ws.prior, border.polygon)
+        raise BorderError(f"argument --polygon: {miss} of {args.prior}; nothing written")
     added = ws.add(border)
     assert isinstance(added, Border)
     paths = ws.paths
@@ -130,27 +136,6 @@ def cmd_apply(args: argparse.Namespace) -> int:
     )
     print(f"nav2 keepout mask -> {paths.keepout} (filter parameters {paths.keepout_params})")
     return 0
-
-
-def check_on_map(grid: OccupancyGrid, border: Border, where: str) -> None:
-    """Refuse a border that would change nothing: wholly off the map, or smaller than a cell."""
-    if border_cells(grid, border) > 0:
-        return
-    lo, hi = border.polygon.min(axis=0), border.polygon.max(axis=0)
-    extent_lo, extent_hi = _map_extent(grid)
-    if np.any(hi < extent_lo) or np.any(lo > extent_hi):
-        raise BorderError(f"argument --polygon: the polygon lies wholly outside {where}; nothing written")
-    raise BorderError(
-        f"argument --polygon: the polygon covers no cell centre of {where} (smaller than a "
-        f"{grid.resolution:g} m cell, or between cell centres); nothing written"
-    )
-
-
-def _map_extent(grid: OccupancyGrid) -> tuple[np.ndarray, np.ndarray]:
-    """The map-frame bounding box of the grid (its origin may be rotated)."""
-    w, h = grid.width * grid.resolution, grid.height * grid.resolution
-    corners = grid.origin.transform_points(np.array([[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]))
-    return corners.min(axis=0), corners.max(axis=0)
 
 
 def cmd_borders(args: argparse.Namespace) -> int:
