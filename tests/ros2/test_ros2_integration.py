@@ -203,8 +203,8 @@ def wait_until(
 def test_teach_cancel_undo_remove_save_and_stop_over_ros2(
     tmp_path: Path, ros2_env: dict[str, str], client: Client
 ) -> None:
+    from virtual_borders.app.rosmsg import grid_from_msg
     from virtual_borders.core.metrics import iou
-    from virtual_borders.ros.convert import grid_from_msg
 
     log_dir = client.log_dir
     scenario = scenario_file(tmp_path, SCENARIO)

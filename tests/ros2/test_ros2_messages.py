@@ -1,4 +1,4 @@
-"""The ROS 2 message adapters around ros.convert, on real ROS 2 message classes."""
+"""The ROS 2 message adapters around app.rosmsg, on real ROS 2 message classes."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from virtual_borders.app.rosmsg import Encoding, grid_from_msg, image_from_msg, intrinsics_from_camera_info
 from virtual_borders.core.camera import CameraIntrinsics
 from virtual_borders.core.geometry import Pose2D
 from virtual_borders.core.grid import OccupancyGrid
-from virtual_borders.ros.convert import Encoding, grid_from_msg, image_from_msg, intrinsics_from_camera_info
 from virtual_borders.ros2.messages import fill_camera_info2, fill_grid_msg2, fill_image_msg2, seconds, time_msg
 
 

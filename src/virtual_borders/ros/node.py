@@ -36,10 +36,10 @@ from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
 from ..teaching.events import Outcome, OutcomeKind
 from .convert import (
-    MarkerShape,
     MarkerSpec,
     MessageError,
     fill_grid_msg,
+    fill_marker_array,
     fill_twist,
     grid_from_msg,
     image_from_msg,
@@ -529,27 +529,7 @@ def marker_array(specs: Sequence[MarkerSpec], frame_id: str, stamp: Any) -> Any:
     from geometry_msgs.msg import Point
     from visualization_msgs.msg import Marker, MarkerArray
 
-    out = MarkerArray()
-    clear = Marker()
-    clear.header.frame_id = frame_id
-    clear.header.stamp = stamp
-    clear.action = Marker.DELETEALL
-    out.markers.append(clear)
-    for s in specs:
-        m = Marker()
-        m.header.frame_id = frame_id
-        m.header.stamp = stamp
-        m.ns, m.id, m.type, m.action = s.ns, s.id, s.shape.value, Marker.ADD
-        m.pose.orientation.w = 1.0
-        m.color.r, m.color.g, m.color.b, m.color.a = s.rgba
-        if s.shape is MarkerShape.SPHERE:
-            m.pose.position.x, m.pose.position.y, m.pose.position.z = float(s.points[0, 0]), float(s.points[0, 1]), s.z
-            m.scale.x = m.scale.y = m.scale.z = s.scale
-        else:
-            m.scale.x = s.scale
-            m.points = [Point(x=float(x), y=float(y), z=s.z) for x, y in s.points]
-        out.markers.append(m)
-    return out
+    return fill_marker_array(MarkerArray(), Marker, Point, specs, frame_id, stamp)
 
 
 def check_output_writable(out: Path, what: str = "parameter ~output_yaml") -> None:

@@ -38,16 +38,16 @@ import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..errors import ConfigError, VirtualBordersError
-from ..ros.convert import (
+from ..app.params import FrameResult, ServiceResult, TeachCore
+from ..app.rosmsg import (
     MessageError,
+    fill_marker_array,
     fill_twist,
     grid_from_msg,
     image_from_msg,
     intrinsics_from_camera_info,
 )
-from ..ros.node import marker_array
-from ..ros.teach import FrameResult, ServiceResult, TeachCore
+from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
 from ..teaching.events import Outcome, OutcomeKind
 from .env import import_rclpy
@@ -81,13 +81,13 @@ class TeachNode2:
     """The rclpy side of the teaching node; all logic is in ``TeachCore`` (the service)."""
 
     def __init__(self, node: Any, params: Ros2Params, pose_source: PoseSource | None = None) -> None:
-        from geometry_msgs.msg import Twist, TwistStamped
+        from geometry_msgs.msg import Point, Twist, TwistStamped
         from nav_msgs.msg import OccupancyGrid as GridMsg
         from rclpy.clock import Clock, ClockType
         from sensor_msgs.msg import CameraInfo, Image
         from std_msgs.msg import Header, String
         from std_srvs.srv import Trigger
-        from visualization_msgs.msg import MarkerArray
+        from visualization_msgs.msg import Marker, MarkerArray
 
         self.node = node
         self.params = params
@@ -96,6 +96,7 @@ class TeachNode2:
         self._log = node.get_logger()
         self._Twist, self._TwistStamped, self._GridMsg = Twist, TwistStamped, GridMsg
         self._String, self._Header = String, Header
+        self._MarkerArray, self._Marker, self._Point = MarkerArray, Marker, Point
         self._lock = threading.Lock()
         self._image_arrival: float | None = None  # steady seconds of the last usable image
         self._last_stamp: Any = None  # the stamp of the last frame handled (a resent frame is skipped)
@@ -353,7 +354,9 @@ class TeachNode2:
 
     def _publish_markers(self) -> None:
         stamp = self.node.get_clock().now().to_msg()
-        self._markers_pub.publish(marker_array(self.core.marker_specs(), self.params.teach.map_frame, stamp))
+        msg = fill_marker_array(self._MarkerArray(), self._Marker, self._Point, self.core.marker_specs(),
+                                self.params.teach.map_frame, stamp)
+        self._markers_pub.publish(msg)
 
 
 def init_rclpy(args: Sequence[str]) -> Any:

@@ -1,8 +1,8 @@
-"""The parameters of ``vborders ros2 teach``: the ROS 1 node's (one home: ``ros.teach``) declared
+"""The parameters of ``vborders ros2 teach``: the ROS 1 node's (one home: ``app.params``) declared
 with ROS 2 descriptors, plus what only the ROS 2 node has.
 
 Every parameter is declared with its type, description and (for numbers) a range; rclpy refuses
-a value of the wrong type or out of range when it is declared, and ``ros.teach.teach_params``
+a value of the wrong type or out of range when it is declared, and ``app.params.teach_params``
 then checks what ranges cannot say (frames, files, enumerations). Both kinds of refusal become
 one ``ConfigError`` line naming the parameter. Parameters are read once at start (read-only
 descriptors): the teaching session is built from them.
@@ -16,8 +16,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from ..app.params import ParamSpec, TeachParams, teach_param_specs, teach_params
 from ..errors import ConfigError
-from ..ros.teach import ParamSpec, TeachParams, teach_param_specs, teach_params
 
 NODE_NAME = "virtual_borders"
 
@@ -122,7 +122,7 @@ def _override(node: Any, name: str) -> Any:
 
 
 def _ros1_names(message: str) -> str:
-    # ros.teach's messages name ROS 1 private parameters (~name); ROS 2 has no such prefix.
+    # app.params' messages name ROS 1 private parameters (~name); ROS 2 has no such prefix.
     return re.sub(r"~(?=[A-Za-z_*])", "", message)
 
 

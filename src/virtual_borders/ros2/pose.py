@@ -177,7 +177,7 @@ def subscribe_amcl_odom(
     from nav_msgs.msg import Odometry
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    from ..ros.convert import pose2d_from_pose
+    from ..app.rosmsg import pose2d_from_pose
     from .messages import seconds
 
     amcl_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)

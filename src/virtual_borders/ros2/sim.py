@@ -5,10 +5,11 @@ tick), ``amcl_pose`` (geometry_msgs/PoseWithCovarianceStamped, reliable + transi
 localizer update, as Nav2's amcl does), ``camera/image_raw`` (mono8 or bgr8) and
 ``camera/camera_info`` at the camera rate, the prior on ``map`` and the ground-truth posterior on
 ``~/ground_truth`` (both reliable + transient local), the teacher's phase on ``~/teacher``.
+``--localization-jump`` shifts the published ``amcl_pose`` (a localizer gone wrong).
 Subscribes ``cmd_vel`` (geometry_msgs/Twist; commands older than the base's timeout stop it, as
 a Kobuki's watchdog does). Service ``~/restart`` (std_srvs/Trigger) begins a new trial.
 
-The world is ``sim.stepper.SteppedSimulation`` and the loop ``ros.bridge.advance``, as in the ROS 1
+The world is ``sim.stepper.SteppedSimulation`` and the loop ``app.simbridge.advance``, as in the ROS 1
 bridge. With ``--lockstep`` each camera frame waits until the teaching node reports it handled
 (``/virtual_borders/frame_done``); the node reads the camera best effort (as from any driver), so
 a frame it saw no answer to within a short while is sent again, same stamp (the node answers a
@@ -23,17 +24,19 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
-from ..ros.bridge import (
+from ..app.rosmsg import Encoding, fill_pose, velocity_from_twist
+from ..app.simbridge import (
     CAMERA_FRAME,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
     SimBridgeOptions,
     advance,
     as_bgr,
+    jump_active,
     pace_sleep_s,
     summary,
 )
-from ..ros.convert import Encoding, fill_pose, velocity_from_twist
+from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, SteppedSimulation
 from ..sim.teacher import TeacherPhase
 from .messages import fill_camera_info2, fill_grid_msg2, fill_image_msg2, seconds, time_msg
@@ -208,13 +211,17 @@ class SimBridge2:
         odom.twist.twist.angular.z = float(sim.robot.omega)
         self._odom_pub.publish(odom)
         correction = sim.localizer.map_from_odom
+        jump = opts.localization_jump
+        if jump is not None and jump_active(jump, sim.trial_time):
+            # A localizer gone wrong: the published pose jumps, the simulated robot does not.
+            correction = Pose2D(correction.x + jump[1], correction.y, correction.theta)
         if correction != self._map_from_odom:
             # A localizer update (or the first tick): amcl publishes map -> base_link now.
             self._map_from_odom = correction
             amcl = self._Amcl()
             amcl.header.stamp = stamp
             amcl.header.frame_id = opts.map_frame
-            fill_pose(amcl.pose.pose, sim.estimate())
+            fill_pose(amcl.pose.pose, correction.compose(sim.odometry.pose))
             cov = [0.0] * 36
             cov[0], cov[7], cov[35] = _COVARIANCE
             amcl.pose.covariance = cov
