@@ -12,7 +12,7 @@ from typing import NoReturn
 from ..errors import VirtualBordersError
 
 # Modules that add subcommands; each defines register(sub) and sets a ``func(args) -> int`` default.
-_COMMAND_MODULES = ("maps", "markers", "sim", "evaluate", "ros")
+_COMMAND_MODULES = ("maps", "markers", "sim", "evaluate", "ros", "web")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -9,6 +9,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from . import web
+
 DEMO_OUT = Path("out/demo")
 
 
@@ -29,6 +31,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="run trial K (1-based) of the scenario's `trials` list: its start pose and seed")
     p.add_argument("--animation", action="store_true", help="also write teaching.gif")
     p.add_argument("--progress", action="store_true", help="show a progress bar")
+    web.add_web_args(p)
     p.set_defaults(func=cmd_simulate)
 
     d = sub.add_parser(
@@ -43,6 +46,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     d.add_argument("--out", type=Path, default=DEMO_OUT, metavar="DIR", help=f"output folder (default {DEMO_OUT})")
     d.add_argument("--no-animation", action="store_true", help="skip the GIF (saves a few seconds)")
+    web.add_web_args(d)
     d.set_defaults(func=cmd_demo)
 
 
@@ -58,12 +62,16 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         if args.seed < 0:
             raise ConfigError(f"argument --seed: expected an integer >= 0, got {args.seed}")
         scenario = dataclasses.replace(scenario, seed=args.seed)
+    if args.web:
+        return web.run_web(scenario, args)
     return _run(scenario, args.out, animation=args.animation, progress=args.progress)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from ..sim.scenario import demo_scenario
 
+    if args.web:
+        return web.run_web(demo_scenario(), args)
     return _run(demo_scenario(), args.out, animation=not args.no_animation, progress=True)
 
 
