@@ -66,8 +66,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
         print(f"note: {note}", file=sys.stderr)
     for problem in ws.problems:
         print(f"warning: {problem}", file=sys.stderr)
-    if ws.paths is not None and not ws.paths.registry.exists():
-        ws.save()  # a prior with -o: write the (empty) bundle now, so the page edits a real one
+    # A prior with -o: nothing is written until the first edit (which writes the whole bundle).
     backend = EditorBackend(ws)
     paths = ws.paths
     assert paths is not None
