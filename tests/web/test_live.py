@@ -21,7 +21,7 @@ def test_watch_a_simulated_teaching_until_its_border_is_listed(page: Any, tmp_pa
     from virtual_borders.cli.web import start_live
     from virtual_borders.sim.scenario import demo_scenario
 
-    robot, backend, served = start_live(demo_scenario(), tmp_path, speed=0.0)
+    robot, _backend, served = start_live(demo_scenario(), tmp_path, speed=0.0)
     try:
         open_page(page, served.url)
         assert page.is_visible("#teachbox")

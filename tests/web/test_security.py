@@ -42,7 +42,8 @@ def test_every_route_needs_the_token(editor: Editor) -> None:
         assert status == 403 and "missing access token" in body["error"], path
         status, body = _get(base + path + "?token=wrong")
         assert status == 403 and body["error"] == "wrong access token", path
-    status, body = _get(base + "/api/borders", method="POST", body={"polygon": [[3, 0], [4, 0], [4, 1]], "side": "inside"})
+    drawn = {"polygon": [[3, 0], [4, 0], [4, 1]], "side": "inside"}
+    status, body = _get(base + "/api/borders", method="POST", body=drawn)
     assert status == 403
     assert editor.open().borders == ()
     status, body = _get(base + "/api/state?token=" + editor.token)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import threading
 import time
@@ -74,10 +75,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
     def announce(url: str) -> None:
         print(f"serving {paths.posterior} ({len(ws.borders)} border(s)); open {url}", flush=True)
 
-    try:
+    with contextlib.suppress(KeyboardInterrupt):
         serve_forever(backend, args.host, args.port, tuple(args.allow_host), announce)
-    except KeyboardInterrupt:
-        pass
     return 0
 
 
@@ -121,7 +120,7 @@ def start_live(scenario: Any, out: Path, speed: float, host: str = DEFAULT_HOST,
 
 def run_web(scenario: Any, args: argparse.Namespace) -> int:
     """simulate/demo --web: serve the live page, run the teaching, keep serving until Ctrl+C."""
-    robot, backend, served = start_live(scenario, args.out, args.speed, args.host, args.port,
+    robot, _backend, served = start_live(scenario, args.out, args.speed, args.host, args.port,
                                         tuple(args.allow_host))
     print(f"teaching {scenario.name} at {args.speed:g}x real time; open {served.url}", flush=True)
     try:

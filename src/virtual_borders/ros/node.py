@@ -80,6 +80,7 @@ class TeachNode:
         self._lock = threading.Lock()
         self._image_arrival: Any = None  # rospy.Time of the last usable image
         self._frames = 0
+        self._web: Any = None  # the live web page (~web_port)
 
         self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
@@ -122,6 +123,11 @@ class TeachNode:
             reset=True,
         )
         rospy.on_shutdown(self._on_shutdown)
+        if params.web_port:  # the live web page (virtual_borders.web), bound to the same service and lock
+            from ..web.server import serve_service
+
+            self._web = serve_service(self.core, self._lock, params.web_port, on_change=self._publish_maps,
+                                      log=rospy.loginfo)
 
     # ------------------------------------------------------------- inputs
 
@@ -192,6 +198,8 @@ class TeachNode:
         pose = self._pose_at(stamp)
         result = self.core.on_frame(stamp.to_sec(), image, pose)
         self._publish_frame_result(result)
+        if self._web is not None:
+            self._web.frame(stamp.to_sec(), pose, image)
 
     def _pose_at(self, stamp: Any) -> Any:
         """map_from_base at ``stamp``; the newest transform when tf has none that late yet, as long

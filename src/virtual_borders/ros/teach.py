@@ -102,6 +102,8 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
           "marker", unit="m"),
         P("max_linear_speed", ctrl.v_max, float, "follow speed limit", positive=True, unit="m/s"),
         P("max_angular_speed", ctrl.omega_max, float, "turn rate limit", positive=True, unit="rad/s"),
+        P("web_port", 0, int, "serve the live web page on 127.0.0.1 at this port (0: off); the URL "
+          "with its token is logged"),
     )
 
 
@@ -121,6 +123,7 @@ class TeachParams:
     resume: bool
     marker: Any  # interfaces.markers.MarkerConfig (imported lazily: it pulls in OpenCV)
     teaching: TeachingConfig
+    web_port: int = 0
 
 
 def _coerce(spec: ParamSpec, value: Any) -> Any:
@@ -222,6 +225,8 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
                 "parameter ~output_yaml (its mask params)": out.with_name(out.stem + "_keepout_params.yaml"),
             },
         )
+    if not 0 <= v["web_port"] <= 65535:
+        raise ConfigError(f"parameter ~web_port: expected 0 (off) or a port in 1..65535, got {v['web_port']}")
     if (v["auto_save"] or v["resume"]) and out is None:
         raise ConfigError("parameters ~auto_save and ~resume: expected ~output_yaml to be set")
     return TeachParams(
@@ -237,6 +242,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
         resume=v["resume"],
         marker=marker,
         teaching=teaching,
+        web_port=v["web_port"],
     )
 
 

@@ -47,7 +47,7 @@ DOWNLOAD_ROLES = ("posterior", "keepout")
 Publish = Callable[[dict[str, Any]], None]
 
 
-class EditRefused(VirtualBordersError):
+class EditRefusedError(VirtualBordersError):
     """The teaching service refused an edit (e.g. a teaching is under way); one line."""
 
 
@@ -98,7 +98,7 @@ def map_image(grid: OccupancyGrid, level: str) -> bytes:
     ``level`` "overview" is downscaled to ``OVERVIEW_MAX_PX``, "full" is one pixel per cell."""
     import cv2
 
-    rgb = _map_rgb(grid)[::-1]
+    rgb: Any = _map_rgb(grid)[::-1]
     if level == "overview":
         scale = overview_scale(grid)
         if scale < 1.0:
@@ -196,6 +196,8 @@ class Backend:
         self.lock = lock if lock is not None else threading.Lock()
         self.publish: Publish = lambda _msg: None
         self.version = 0  # bumped on every change of the border list the page hears about
+        # Called (under the lock) after each change, e.g. the ROS node republishing its maps.
+        self.on_change: list[Callable[[], None]] = []
         self._images: dict[tuple[int, str], bytes] = {}
         self._images_grid: OccupancyGrid | None = None
 
@@ -243,6 +245,8 @@ class Backend:
         self.version += 1
         msg = self.borders_message()
         self.publish(msg)
+        for callback in self.on_change:
+            callback()
         return msg
 
     def snapshot(self) -> dict[str, Any]:
@@ -262,7 +266,7 @@ class Backend:
         with self.lock:
             grid = self.grid()
             if grid is None:
-                raise EditRefused("no map yet: waiting for the prior map")
+                raise EditRefusedError("no map yet: waiting for the prior map")
             border = drawn_border(body, grid, created=time.time())
             return {"message": self.add(border), **self._changed()}
 
@@ -294,7 +298,7 @@ class Backend:
         with self.lock:
             grid = self.grid()
         if grid is None:
-            raise EditRefused("no map yet: waiting for the prior map")
+            raise EditRefusedError("no map yet: waiting for the prior map")
         if self._images_grid is not grid:
             self._images, self._images_grid = {}, grid
         key = (id(grid), level)
@@ -310,7 +314,7 @@ class Backend:
         with self.lock:
             ws = self._workspace()
             if ws is None:
-                raise EditRefused("no map yet: waiting for the prior map")
+                raise EditRefusedError("no map yet: waiting for the prior map")
             borders = ws.borders
             post = ws.paths.posterior if ws.paths is not None else Path("posterior.yaml")
             mask = ws.paths.keepout if ws.paths is not None else Path("posterior_keepout.yaml")
@@ -372,7 +376,7 @@ class EditorBackend(Backend):
 
 def _checked(result: Any) -> str:
     if not result.success:
-        raise EditRefused(result.message)
+        raise EditRefusedError(result.message)
     return str(result.message)
 
 
@@ -437,7 +441,7 @@ class ServiceBackend(Backend):
         # idle check nor a new session prior; it is saved like every other edit.
         ws = self._workspace()
         if ws is None:
-            raise EditRefused("no map yet: waiting for the prior map")
+            raise EditRefusedError("no map yet: waiting for the prior map")
         ws.relabel(border_id, label)
         msg = f"labelled border {border_id}"
         if self.service.config.auto_save and self.service.config.output is not None:

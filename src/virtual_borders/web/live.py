@@ -91,11 +91,8 @@ class LiveFeed:
     def _encode(self, image: Any) -> bytes:
         import cv2
 
-        img = np.asarray(image, dtype=np.uint8)
-        if img.ndim == 2:
-            img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
-        else:
-            img = img.copy()
+        raw = np.asarray(image, dtype=np.uint8)
+        img: Any = cv2.cvtColor(raw, cv2.COLOR_GRAY2BGR) if raw.ndim == 2 else raw.copy()
         session = getattr(self.service, "session", None)
         iface = getattr(session, "interface", None)
         chosen = getattr(iface, "last_chosen", None)

@@ -26,7 +26,7 @@ import json
 import socket
 import sys
 import threading
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable, MutableMapping
 from dataclasses import dataclass
 from importlib import resources
 from typing import Any
@@ -39,14 +39,14 @@ from .security import TOKEN_HEADER, TOKEN_QUERY, Access, is_loopback
 POLL_S = 0.3
 STATIC_FILES = {"app.js": "text/javascript", "style.css": "text/css", "LICENSE.txt": "text/plain"}
 
-Scope = dict[str, Any]
-Receive = Callable[[], Awaitable[dict[str, Any]]]
-Send = Callable[[dict[str, Any]], Awaitable[None]]
+Scope = MutableMapping[str, Any]
+Receive = Callable[[], Awaitable[MutableMapping[str, Any]]]
+Send = Callable[[MutableMapping[str, Any]], Awaitable[None]]
 ASGIApp = Callable[[Scope, Receive, Send], Awaitable[None]]
 
 
 def _static(name: str) -> bytes:
-    return resources.files("virtual_borders.web").joinpath("static", name).read_bytes()
+    return resources.files("virtual_borders.web").joinpath("static").joinpath(name).read_bytes()
 
 
 # ------------------------------------------------------------------------------ the guard
@@ -104,10 +104,8 @@ class Hub:
             return
         text = json.dumps(msg, separators=(",", ":"))
         kind = str(msg.get("type", ""))
-        try:
+        with contextlib.suppress(RuntimeError):  # the loop closed meanwhile
             loop.call_soon_threadsafe(self._queue, kind, text)
-        except RuntimeError:  # the loop closed meanwhile
-            pass
 
     def _queue(self, kind: str, text: str) -> None:
         for c in self.clients:
@@ -384,3 +382,35 @@ def serve_in_thread(backend: Backend, host: str = "127.0.0.1", port: int = 0,
     if not served.server.started:
         raise ConfigError(f"web page: the server on {host}:{sock.getsockname()[1]} did not start")
     return served
+
+
+@dataclass
+class LivePage:
+    """The page bound to a running teaching service (the ROS node's ``~web_port``): call
+    ``frame`` after each processed frame, under the service's lock."""
+
+    backend: ServiceBackend
+    served: Served
+
+    @property
+    def url(self) -> str:
+        return self.served.url
+
+    def frame(self, t: float, pose: Any, image: Any = None) -> None:
+        self.backend.feed.frame(t, pose, image)
+
+    def stop(self) -> None:
+        self.served.stop()
+
+
+def serve_service(service: Any, lock: Any, port: int, host: str = "127.0.0.1",
+                  on_change: Callable[[], None] | None = None,
+                  log: Callable[[str], None] = print) -> LivePage:
+    """Serve the live page for ``service`` (shared ``lock``) in a thread and log its URL.
+    ``on_change`` runs under the lock after every edit made on the page."""
+    backend = ServiceBackend(service, lock)
+    if on_change is not None:
+        backend.on_change.append(on_change)
+    served = serve_in_thread(backend, host, port)
+    log(f"web page: {served.url}")
+    return LivePage(backend, served)
