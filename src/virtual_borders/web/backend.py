@@ -12,6 +12,7 @@ message is the project's one-line error.
 
 from __future__ import annotations
 
+import contextlib
 import io
 import math
 import threading
@@ -93,31 +94,36 @@ def overview_scale(grid: OccupancyGrid) -> float:
 
 
 def map_image(grid: OccupancyGrid, level: str) -> bytes:
-    """The grid as a PNG for the page, top row = highest cell row (row 0 is the lowest y, so the
-    image is flipped like map_server's), free white, occupied black, unknown blue-grey.
-    ``level`` "overview" is downscaled to ``OVERVIEW_MAX_PX``, "full" is one pixel per cell."""
+    """The grid as a grey PNG for the page, top row = highest cell row (row 0 is the lowest y, so
+    the image is flipped like map_server's): free white, occupied black, in between grey, unknown
+    map_server's 205. ``level`` "overview" is downscaled to ``OVERVIEW_MAX_PX``, "full" is one
+    pixel per cell."""
     import cv2
 
-    rgb: Any = _map_rgb(grid)[::-1]
+    grey: Any = _GREY_LUT[grid.data.view(np.uint8)][::-1]
     if level == "overview":
         scale = overview_scale(grid)
         if scale < 1.0:
             size = (max(1, round(grid.width * scale)), max(1, round(grid.height * scale)))
-            rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+            grey = cv2.resize(grey, size, interpolation=cv2.INTER_AREA)
     elif level != "full":
         raise ConfigError(f"map image level: expected overview or full, got {level!r}")
-    ok, buf = cv2.imencode(".png", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_PNG_COMPRESSION, 1])
+    ok, buf = cv2.imencode(".png", np.ascontiguousarray(grey), [cv2.IMWRITE_PNG_COMPRESSION, 1])
     if not ok:
         raise ConfigError("map image: PNG encoding failed")
     return bytes(buf)
 
 
-def _map_rgb(grid: OccupancyGrid) -> NDArray[np.uint8]:
-    d = grid.data
-    grey = (254 - (np.clip(d, 0, 100).astype(np.uint16) * 254) // 100).astype(np.uint8)
-    rgb = np.repeat(grey[..., None], 3, axis=2)
-    rgb[d < 0] = (205, 209, 219)
-    return rgb
+def _grey_lut() -> NDArray[np.uint8]:
+    """Grey level by cell value, indexed by the value's byte (so -1 is index 255)."""
+    values = np.arange(256, dtype=np.int16)
+    values[values > 127] -= 256
+    grey = 254 - (np.clip(values, 0, 100) * 254) // 100
+    grey[values < 0] = 205
+    return grey.astype(np.uint8)
+
+
+_GREY_LUT = _grey_lut()
 
 
 # ------------------------------------------------------------------------------ drawn borders
@@ -200,6 +206,7 @@ class Backend:
         self.on_change: list[Callable[[], None]] = []
         self._images: dict[tuple[int, str], bytes] = {}
         self._images_grid: OccupancyGrid | None = None
+        self._image_lock = threading.Lock()
 
     # -- to bind
     def _workspace(self) -> Workspace | None:
@@ -299,12 +306,20 @@ class Backend:
             grid = self.grid()
         if grid is None:
             raise EditRefusedError("no map yet: waiting for the prior map")
-        if self._images_grid is not grid:
-            self._images, self._images_grid = {}, grid
-        key = (id(grid), level)
-        if key not in self._images:
-            self._images[key] = map_image(grid, level)
-        return self._images[key]
+        # One encoder at a time: a request waits for the warm-up's image instead of encoding it twice.
+        with self._image_lock:
+            if self._images_grid is not grid:
+                self._images, self._images_grid = {}, grid
+            key = (id(grid), level)
+            if key not in self._images:
+                self._images[key] = map_image(grid, level)
+            return self._images[key]
+
+    def warm(self) -> None:
+        """Encode the map images ahead of the first page (a 4000 x 4000 map takes a while)."""
+        with contextlib.suppress(VirtualBordersError):
+            self.image("overview")
+            self.image("full")
 
     def download(self, role: str) -> tuple[str, bytes]:
         """A zip of the files of ``role`` (posterior: YAML + image; keepout: mask YAML + image +

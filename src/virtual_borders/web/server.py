@@ -323,6 +323,7 @@ def prepare(
     real_port = int(sock.getsockname()[1])
     access = Access.for_bind(host, real_port, allow_hosts, token)
     app = build_app(backend, access, poll_s)
+    threading.Thread(target=backend.warm, name="vborders-web-images", daemon=True).start()
     config = uvicorn.Config(app, log_level="warning", access_log=False, lifespan="on", ws="websockets-sansio"
                             if _has_sansio() else "auto")
     server = uvicorn.Server(config)

@@ -28,7 +28,7 @@ async function api(method, path, body) {
   try { res = await fetch(path, opts); } catch (e) { status("server not reachable: " + e.message, true); return null; }
   let data = null;
   try { data = await res.json(); } catch (e) { data = { error: res.status + " " + res.statusText }; }
-  if (!res.ok || data.error) { status(data.error || res.statusText, true); return null; }
+  if (!res.ok || data.error) { vb.pending = null; status(data.error || res.statusText, true); return null; }
   if (data.message) status(data.message, false);
   if (data.type === "borders") setBorders(data);
   return data;
@@ -149,6 +149,7 @@ function setBorders(msg) {
   if (msg.version < vb.version) return; // an older message overtaken by an edit's answer
   vb.version = msg.version;
   vb.borders = msg.borders;
+  if (vb.pending != null) { vb.roundTrip = performance.now() - vb.pending; vb.pending = null; }
   if (vb.selected && !vb.borders.some((b) => b.id === vb.selected)) vb.selected = null;
   renderBorders();
   renderTable();
@@ -212,6 +213,7 @@ function renderTable() {
       const td = document.createElement("td");
       td.textContent = text;
       if (i === 2) td.className = "side-" + b.side;
+      if (i === 5) td.title = (b.created_utc || "") + " (UTC)";
       tr.appendChild(td);
     });
     const lab = document.createElement("td");
