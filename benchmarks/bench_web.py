@@ -1,6 +1,6 @@
 """The web page's targets (issue 12), measured in a real browser (Debian's chromium, Playwright).
 
-1. Time to a usable page on a 4000 x 4000 map: from navigation until the overview image is shown,
+1. Time to a usable page on a 4000 x 4000 map: from navigation start (the page's own clock) until the overview is shown,
    the borders drawn and the live connection open (target <= 2 s); then until the full-resolution
    image has replaced the overview. Baseline in the same run: the same page waiting for the
    full-resolution image alone (what a page without an overview would need before it shows a map).
@@ -79,30 +79,34 @@ def serve_posterior(prior: Path, folder: Path, borders: int = 0) -> tuple[Any, W
     return serve_in_thread(EditorBackend(ws), "127.0.0.1", 0), ws
 
 
-def time_to_usable(browser: Any, url: str, runs: int) -> tuple[list[float], list[float], list[float]]:
-    usable, detail, baseline = [], [], []
+def time_to_usable(browser: Any, url: str, runs: int) -> dict[str, list[float]]:
+    """Seconds from navigation start, on the page's own clock (``performance.now()``), and the
+    wall time until Playwright saw it (which adds its polling)."""
+    out: dict[str, list[float]] = {"usable": [], "detail": [], "wall": [], "baseline": []}
     for _ in range(runs):
         ctx = browser.new_context(viewport={"width": 1280, "height": 800})
         page = ctx.new_page()
         t0 = time.perf_counter()
         page.goto(url)
         page.wait_for_function("vb.ready && vb.connected && vb.version >= 0", timeout=60_000)
-        usable.append(time.perf_counter() - t0)
+        out["wall"].append(time.perf_counter() - t0)
         page.wait_for_function("vb.detail", timeout=120_000)
-        detail.append(time.perf_counter() - t0)
+        ready, helloed, detail = page.evaluate("[vb.readyAt, vb.helloAt, vb.detailAt || vb.readyAt]")
+        out["usable"].append(max(ready, helloed) / 1000)
+        out["detail"].append(detail / 1000)
         ctx.close()
-        # Baseline: a fresh page that fetches and decodes the full image only.
+        # Baseline: a fresh page that fetches and decodes the full image only (no overview).
         ctx = browser.new_context(viewport={"width": 1280, "height": 800})
         page = ctx.new_page()
-        t0 = time.perf_counter()
         page.goto(url)
-        page.evaluate("""() => new Promise((ok, bad) => { const i = new Image();
-            i.onload = () => i.decode().then(ok, ok); i.onerror = bad;
+        shown = page.evaluate("""() => new Promise((ok, bad) => { const i = new Image();
+            i.onload = () => i.decode().then(() => ok(performance.now()), () => ok(performance.now()));
+            i.onerror = bad;
             i.src = '/api/map.png?level=full&fresh=' + Math.random() + '&token=' +
                     new URLSearchParams(location.search).get('token'); })""")
-        baseline.append(time.perf_counter() - t0)
+        out["baseline"].append(float(shown) / 1000)
         ctx.close()
-    return usable, detail, baseline
+    return out
 
 
 def round_trips(browser: Any, url: str, grid: OccupancyGrid, edits: int) -> list[float]:
@@ -154,15 +158,19 @@ def live_rate(browser: Any, folder: Path, seconds: float) -> tuple[float, float,
     from virtual_borders.sim.scenario import demo_scenario
 
     scenario = demo_scenario()
-    robot, backend, served = start_live(scenario, folder / "live", speed=1.0)
+    robot, _backend, served = start_live(scenario, folder / "live", speed=1.0)
     try:
         ctx = browser.new_context(viewport={"width": 1280, "height": 800})
         page = ctx.new_page()
         page.goto(served.url)
         page.wait_for_function("vb.live && vb.live.state === 'record'", timeout=120_000)
-        n0, c0, f0, t0 = page.evaluate("vb.liveCount"), page.evaluate("vb.live.camera"), robot.frames, time.perf_counter()
+        def sample() -> tuple[int, int, int, float]:
+            n, c = page.evaluate("[vb.liveCount, vb.live.camera]")
+            return int(n), int(c), robot.frames, time.perf_counter()
+
+        n0, c0, f0, t0 = sample()
         time.sleep(seconds)
-        n1, c1, f1, t1 = page.evaluate("vb.liveCount"), page.evaluate("vb.live.camera"), robot.frames, time.perf_counter()
+        n1, c1, f1, t1 = sample()
         state = str(page.evaluate("vb.live.state"))
         ctx.close()
     finally:
@@ -185,14 +193,15 @@ def main() -> int:
 
         big = big_map(tmp)
         served, _ = serve_posterior(big, tmp, borders=20)
-        usable, detail, base = time_to_usable(browser, served.url, runs)
+        t = {k: statistics.median(v) for k, v in time_to_usable(browser, served.url, runs).items()}
         served.stop()
-        print("4000 x 4000 map (20 borders), time from navigation (s), median of", runs)
-        print(f"  usable (overview + borders + live connection)  {statistics.median(usable):6.2f}   target <= 2.00"
-              f"  {'ok' if statistics.median(usable) <= 2.0 else 'MISSED'}")
-        print(f"  full-resolution image shown                    {statistics.median(detail):6.2f}")
-        print(f"  baseline: full image alone, fetched + decoded  {statistics.median(base):6.2f}"
-              f"   ratio usable/baseline {statistics.median(usable) / statistics.median(base):.2f}")
+        print(f"4000 x 4000 map (20 borders), seconds from navigation start (page clock), median of {runs}")
+        print(f"  usable (overview + borders + live connection)  {t['usable']:6.2f}   target <= 2.00"
+              f"  {'ok' if t['usable'] <= 2.0 else 'MISSED'}")
+        print(f"  full-resolution image shown                    {t['detail']:6.2f}")
+        print(f"  (wall until Playwright saw it usable           {t['wall']:6.2f})")
+        print(f"  baseline: full image alone, fetched + decoded  {t['baseline']:6.2f}"
+              f"   ratio usable/baseline {t['usable'] / t['baseline']:.2f}")
 
         for name, prior, target in (("lab", lab_map(tmp), 200.0), ("Willow Garage", WILLOW, 500.0)):
             grid = load_map(prior)

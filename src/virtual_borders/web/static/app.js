@@ -397,6 +397,7 @@ function setMap(m) {
 
 function onMessage(msg) {
   if (msg.type === "hello") {
+    vb.helloAt = performance.now();
     if (msg.map) setMap(msg.map);
     vb.version = -1;
     setBorders(msg.borders);
@@ -408,7 +409,7 @@ function onMessage(msg) {
 let retry = 500;
 function connect() {
   const ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + q("/ws"));
-  ws.onopen = () => { vb.connected = true; retry = 500; const c = $("conn"); c.textContent = "live"; c.className = "pill ok"; };
+  ws.onopen = () => { vb.connected = true; vb.openAt = performance.now(); retry = 500; const c = $("conn"); c.textContent = "live"; c.className = "pill ok"; };
   ws.onmessage = (ev) => onMessage(JSON.parse(ev.data));
   ws.onclose = () => {
     vb.connected = false;
