@@ -155,12 +155,21 @@ def test_rename_label(editor: Editor, page: Any) -> None:
 def test_bad_polygon_shows_the_one_line_error(editor: Editor, page: Any) -> None:
     grid = load_map(editor.prior)
     open_page(page, editor.url)
+    # A triangle a few screen pixels wide around a cell corner: it holds no cell centre.
+    corner = tuple(grid.world_from_grid([[40.0, 30.0]])[0])
+    page.mouse.move(*screen_of(page, grid, corner))  # type: ignore[arg-type]
+    page.mouse.wheel(0, -600)  # zoom in about the corner
+    page.wait_for_timeout(200)
+    cx, cy = screen_of(page, grid, corner)  # type: ignore[arg-type]
+    assert 3.5 * screen_pixel_m(page, grid) < 0.7 * grid.resolution
     page.click("#btn-draw")
-    click_polygon(page, grid, [(3.0, 0.0), (3.5, 0.5), (4.0, 1.0)])  # collinear: no area
+    for dx, dy in ((-2.5, -2.5), (2.5, -2.5), (0.0, 2.5), (-2.5, -2.5)):
+        page.mouse.click(cx + dx, cy + dy)
     page.wait_for_function("document.getElementById('status').classList.contains('error')")
-    text = page.inner_text("#status")
-    assert text.startswith("error: polygon: border ? polygon: expected a non-zero area")
-    assert "\n" not in text
+    assert page.inner_text("#status") == (
+        "error: polygon: the polygon covers no cell centre of the map (smaller than a 0.05 m cell, "
+        "or between cell centres); nothing written"
+    )
     assert editor.open().borders == ()
 
 

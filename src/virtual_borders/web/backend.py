@@ -193,6 +193,15 @@ def check_covers_cells(grid: OccupancyGrid, border: Border) -> None:
 # ------------------------------------------------------------------------------ backends
 
 
+def _file_stamp(path: Path) -> tuple[int, int, int] | None:
+    """(inode, size, mtime): a save replaces the registry by rename, so the inode changes."""
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return st.st_ino, st.st_size, st.st_mtime_ns
+
+
 class Backend:
     """The operations the server calls (each under ``lock``); subclasses bind them."""
 
@@ -207,6 +216,7 @@ class Backend:
         self._images: dict[tuple[int, str], bytes] = {}
         self._images_grid: OccupancyGrid | None = None
         self._image_lock = threading.Lock()
+        self._seen_stamp: tuple[int, int, int] | None = None
 
     # -- to bind
     def _workspace(self) -> Workspace | None:
@@ -297,8 +307,16 @@ class Backend:
             return {"message": message, **self._changed()}
 
     def poll(self) -> bool:
+        """``refresh`` when the registry file changed since the last look (a stat is cheap; the
+        poll runs every 0.3 s, and re-reading a large registry each time is not)."""
+        ws = self._workspace()
+        stamp = _file_stamp(ws.paths.registry) if ws is not None and ws.paths is not None else None
+        if stamp is not None and stamp == self._seen_stamp:
+            return False
         with self.lock:
-            return self.refresh()
+            changed = self.refresh()
+        self._seen_stamp = stamp
+        return changed
 
     def image(self, level: str) -> bytes:
         """The map PNG at ``level`` (cached per prior grid: it never changes while served)."""
