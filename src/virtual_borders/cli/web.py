@@ -103,11 +103,13 @@ def start_live(scenario: Any, out: Path, speed: float, host: str = DEFAULT_HOST,
     from ..app.simrobot import SimRobot
     from ..io.atomic import ensure_dir
     from ..web.backend import ServiceBackend
+    from ..web.security import Access
     from ..web.server import serve_in_thread
 
     if not speed >= 0:
         raise ConfigError(f"argument --speed: expected a number >= 0, got {speed}")
     _check_port(port)
+    Access.for_bind(host, 1, allow_hosts)  # a bad --host/--allow-host fails before anything is made
     ensure_dir(out)
     lock = threading.Lock()
     robot = SimRobot(scenario, output=Path(out) / "posterior.yaml", speed=speed, lock=lock)
