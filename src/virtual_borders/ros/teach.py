@@ -71,8 +71,10 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("camera_pitch", mount.pitch, float, "camera tilt, positive looks down", unit="rad"),
         P("camera_yaw", mount.yaw, float, "camera pan, positive looks left", unit="rad"),
         P("camera_roll", mount.roll, float, "camera roll about its optical axis", unit="rad"),
-        P("stale_timeout", 0.5, float, "images or tf older than this stop the robot (zero Twist)",
-          positive=True, unit="s"),
+        # 0.4, not 0.5: the zero Twist must be out within 0.5 s of wall time after the inputs stop,
+        # and the watchdog needs a few milliseconds after the deadline.
+        P("stale_timeout", 0.4, float, "images or tf older than this (steady clock, and ROS time) stop "
+          "the robot: a zero Twist within a few ms after", positive=True, unit="s"),
         P("rate", 20.0, float, "watchdog rate: how often staleness is checked and zero Twists sent",
           positive=True, unit="Hz"),
         P("prior_map_yaml", "", str, "prior map file (map_server YAML); empty: subscribe to the map topic"),

@@ -314,7 +314,13 @@ def prepare(
     poll_s: float = POLL_S,
 ) -> tuple[Served, socket.socket]:
     """Bind, build the app and the uvicorn server (not started)."""
-    import uvicorn
+    try:
+        import starlette  # noqa: F401
+        import uvicorn
+    except ImportError as exc:
+        raise ConfigError(
+            f"web page: {exc.name} is not installed (pip install 'virtual-borders[web]')"
+        ) from None
 
     if host in ("0.0.0.0", "::") or not is_loopback(host):
         # Checked before binding, so a missing --allow-host costs nothing.
