@@ -27,7 +27,7 @@ venv-ros2: $(STAMP2)
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv --system-site-packages $(VENV)
 	$(VPY) -m pip install --quiet --upgrade pip
-	$(VPY) -m pip install --quiet -e '.[dev]'
+	$(VPY) -m pip install --quiet -e '.[dev,web]'
 	touch $(STAMP)
 
 $(STAMP2): pyproject.toml

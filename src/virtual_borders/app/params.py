@@ -94,6 +94,8 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
           "<stem>.borders.json, the Nav2 mask <stem>_keepout.yaml and its filter parameters "
           "<stem>_keepout_params.yaml"),
         P("auto_save", False, bool, "save to output_yaml after every taught border"),
+        P("web_port", 0, int, "serve the live web page on 127.0.0.1 at this port (0: off); the URL "
+          "with its token is logged"),
         P("resume", False, bool, "start from the borders of output_yaml's registry if it exists"),
         P("marker_dictionary", marker.dictionary, str, "ArUco dictionary of the cube's markers"),
         P("green_id", marker.green_id, int, "marker id meaning guide / cancel"),
@@ -135,6 +137,7 @@ class TeachParams:
     resume: bool
     marker: Any  # interfaces.markers.MarkerConfig (imported lazily: it pulls in OpenCV)
     teaching: TeachingConfig
+    web_port: int = 0
 
 
 def _coerce(spec: ParamSpec, value: Any) -> Any:
@@ -236,6 +239,8 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
                 "parameter ~output_yaml (its mask params)": out.with_name(out.stem + "_keepout_params.yaml"),
             },
         )
+    if not 0 <= v["web_port"] <= 65535:
+        raise ConfigError(f"parameter ~web_port: expected 0 (off) or a port in 1..65535, got {v['web_port']}")
     if (v["auto_save"] or v["resume"]) and out is None:
         raise ConfigError("parameters ~auto_save and ~resume: expected ~output_yaml to be set")
     return TeachParams(
@@ -249,6 +254,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
         output_yaml=out,
         auto_save=v["auto_save"],
         resume=v["resume"],
+        web_port=v["web_port"],
         marker=marker,
         teaching=teaching,
     )

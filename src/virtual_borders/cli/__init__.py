@@ -17,7 +17,7 @@ if TYPE_CHECKING:  # argparse and typing helpers are imported inside main, where
 _INTERRUPTED = 130
 
 # Modules that add subcommands; each defines register(sub) and sets a ``func(args) -> int`` default.
-_COMMAND_MODULES = ("maps", "markers", "sim", "evaluate", "ros", "ros2")
+_COMMAND_MODULES = ("maps", "markers", "sim", "evaluate", "ros", "ros2", "web")
 
 # The environment variable the map reader takes its pixel limit from (io.mapfile.MAX_PIXELS_ENV;
 # spelled here too so that building the parser imports nothing heavy).

@@ -114,7 +114,9 @@ def cmd_teach(args: argparse.Namespace) -> int:
     ros, rest = split_ros_args(list(args.ros_args))
     if rest:
         raise ConfigError(f"ros teach: expected ROS arguments NAME:=VALUE, got {rest[0]!r}")
-    return run_teach_node(ros)
+    from ..web.server import serve_service  # ~web_port's page: a front end never imports another
+
+    return run_teach_node(ros, web=serve_service)
 
 
 def cmd_sim(args: argparse.Namespace) -> int:

@@ -158,7 +158,7 @@ def import_rospy() -> Any:
 class TeachNode:
     """The rospy side of the teaching node; all logic is in ``TeachCore``."""
 
-    def __init__(self, params: TeachParams) -> None:
+    def __init__(self, params: TeachParams, web: Any = None) -> None:
         import rospy
         import tf2_ros
         from geometry_msgs.msg import Twist
@@ -181,6 +181,7 @@ class TeachNode:
         # rospy follows /clock when /use_sim_time was true at init_node, as it reads it there.
         self._sim_time = bool(rospy.get_param("/use_sim_time", False))
         self._clock_problem = ""
+        self._web: Any = None  # the live web page (~web_port)
 
         self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
@@ -221,6 +222,10 @@ class TeachNode:
         self._watchdog = threading.Thread(target=self._watch_loop, name="vb-watchdog", daemon=True)
         rospy.on_shutdown(self._on_shutdown)
         self._watchdog.start()
+        if params.web_port:  # the live web page, on the same service and lock (its starter comes from the CLI)
+            if web is None:
+                raise ConfigError("parameter ~web_port: no web page in this process (start the node with vborders)")
+            self._web = web(self.core, self._lock, params.web_port, on_change=self._publish_maps, log=rospy.loginfo)
 
     # ------------------------------------------------------------- inputs
 
@@ -292,6 +297,8 @@ class TeachNode:
         pose = self._pose_at(stamp)
         result = self.core.on_frame(stamp.to_sec(), image, pose)
         self._publish_frame_result(result)
+        if self._web is not None:
+            self._web.frame(stamp.to_sec(), pose, image)
 
     def _pose_at(self, stamp: Any) -> Any:
         """map_from_base at ``stamp``; the newest transform when tf has none that late yet, as long
@@ -570,13 +577,14 @@ def private_param_names(ros_args: Sequence[str]) -> list[str]:
     return names
 
 
-def run_teach_node(ros_args: Sequence[str]) -> int:
+def run_teach_node(ros_args: Sequence[str], web: Any = None) -> int:
     """Start the node (``ros_args``: remappings and ``_param:=value``) and spin until shutdown.
 
     The effective parameters (defaults included) are written back to the parameter server, so
     ``rosparam get`` shows what the node uses. On exit the node deletes the private parameters it
     set itself (its ``_name:=value`` arguments and those defaults), so that a bad value in one
-    run does not break the next; parameters set by others (a launch file) stay."""
+    run does not break the next; parameters set by others (a launch file) stay. ``web``: what
+    starts the live page for ``~web_port`` (the CLI passes ``web.server.serve_service``)."""
     from .teach import teach_param_specs
 
     rospy = import_rospy()
@@ -591,7 +599,7 @@ def run_teach_node(ros_args: Sequence[str]) -> int:
             if not rospy.has_param("~" + spec.name):
                 rospy.set_param("~" + spec.name, spec.default)
                 introduced.add(spec.name)
-        TeachNode(params)
+        TeachNode(params, web)
         rospy.loginfo("virtual_borders teaching node up")
         rospy.spin()
     finally:
