@@ -49,6 +49,12 @@ EXPECTED: dict[tuple[TeachingState, EventKind], tuple[TeachingState, bool]] = {
     (S.KEEP_OFF, E.CANCEL): (S.IDLE, True),
     (S.KEEP_OFF, E.TARGET): (S.KEEP_OFF, True),
     (S.KEEP_OFF, E.TICK): (S.KEEP_OFF, True),
+    (S.BACK_OFF, E.GUIDE): (S.START, True),
+    (S.BACK_OFF, E.RECORD): (S.BACK_OFF, False),
+    (S.BACK_OFF, E.FINISH): (S.BACK_OFF, True),
+    (S.BACK_OFF, E.CANCEL): (S.IDLE, True),
+    (S.BACK_OFF, E.TARGET): (S.BACK_OFF, True),
+    (S.BACK_OFF, E.TICK): (S.BACK_OFF, True),
 }
 
 CANCELS = {
@@ -57,6 +63,8 @@ CANCELS = {
     (S.RECORD, E.CANCEL),
     (S.KEEP_OFF, E.GUIDE),
     (S.KEEP_OFF, E.CANCEL),
+    (S.BACK_OFF, E.GUIDE),
+    (S.BACK_OFF, E.CANCEL),
 }
 
 
@@ -115,6 +123,18 @@ def _session_in(state: TeachingState) -> tuple[TeachingSession, ScriptedInterfac
     iface.push(Event(E.FINISH, t))
     sess.step(t, pose, None)
     assert sess.state is S.KEEP_OFF, sess.outcome
+    if state is S.KEEP_OFF:
+        return sess, iface, t, pose
+    # BACK_OFF: show the keep-off point inside the square and stand still until the side is decided.
+    for k in range(1, 5):  # turn towards it as fast as a TurtleBot can
+        t += 0.1
+        pose = Pose2D(1.0, 1.0, k * np.pi / 16)
+        iface.set_target(target_for(pose, np.array([2.0, 2.0])))
+        sess.step(t, pose, None)
+    while sess.state is S.KEEP_OFF:
+        t += 0.1
+        sess.step(t, pose, None)
+    assert sess.state is S.BACK_OFF, sess.outcome
     return sess, iface, t, pose
 
 

@@ -64,7 +64,8 @@ def test_done_waits_for_still_time_from_poses() -> None:
     s = run.session
     assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE
     assert s.finished_t is not None
-    assert 3.0 <= s.outcome.t - s.finished_t < 10.0
+    # The side is decided after the still time; backing off the border follows.
+    assert 3.0 <= s.outcome.t - s.finished_t < 10.0 + cfg.back_off_timeout_s
 
 
 def test_done_not_reached_while_pose_keeps_moving() -> None:
@@ -255,7 +256,12 @@ def test_a_third_interface_needs_no_change_elsewhere() -> None:
 
     kb = KeyboardInterface()
     assert isinstance(kb, HumanRobotInterface)
-    s = TeachingSession(kb, MOUNT, TeachingConfig(done_after_still_s=1.0), prior=PRIOR)
+    # Poses fed by hand turn 45° in one step and never follow the commands (no plausibility
+    # check, no backing off); the fake target 1 m ahead is no trail (the robot path is the border).
+    cfg = TeachingConfig(
+        done_after_still_s=1.0, max_turn_rate_rad_s=100.0, back_off=False, border_source=BorderSource.ROBOT_PATH
+    )
+    s = TeachingSession(kb, MOUNT, cfg, prior=PRIOR)
     pose = Pose2D(1.0, 1.0, 0.0)
     s.step(0.0, pose, "r")
     t = 0.0
@@ -278,7 +284,7 @@ def test_a_third_interface_needs_no_change_elsewhere() -> None:
 
 def test_next_teaching_in_the_same_session_starts_from_the_posterior() -> None:
     iface = ScriptedInterface()
-    s = _recorded_session(iface, TeachingConfig(done_after_still_s=1.0))
+    s = _recorded_session(iface, TeachingConfig(done_after_still_s=1.0, max_turn_rate_rad_s=100.0, back_off=False))
     pose = Pose2D(1.0, 1.0, math.pi / 4)  # facing the keep-off point, so it need not turn
     iface.push(Event(EventKind.FINISH, 16.0))
     iface.set_target(target_for(pose, np.array([2.0, 2.0])))

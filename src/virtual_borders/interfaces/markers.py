@@ -1,10 +1,12 @@
 """The paper's marker interface: an ArUco cube whose faces mean guide, record and finish.
 
 Per camera frame: ``cv2.aruco.ArucoDetector`` with sub-pixel corner refinement finds the markers;
-``cv2.solvePnP(..., SOLVEPNP_IPPE_SQUARE)`` gives each one's pose; of the cube's faces in view
-the most frontal counts. Its id becomes an event only after ``debounce_frames`` consecutive frames
-(turning the cube shows other faces for a moment), and the cube's centre, through the camera
-mount, becomes the target on the floor.
+``cv2.solvePnP(..., SOLVEPNP_IPPE_SQUARE)`` gives each one's pose. Of the cube's faces in view
+the largest that is deliberately shown counts: its normal within ``max_face_angle_deg`` of the
+line of sight (an oblique top or side face of a carried cube never counts). Its id becomes an
+event only after ``debounce_frames`` consecutive frames (turning the cube shows other faces for a
+moment). The cube's centre, from its largest face whether it counts or not, through the camera
+mount becomes the target on the floor.
 """
 
 from __future__ import annotations
@@ -67,6 +69,10 @@ class MarkerConfig:
     cube_size_m: float = 0.10
     corner_refinement: CornerRefinement = CornerRefinement.SUBPIX
     roi_tracking: bool = True
+    # A face counts as shown only when its normal lies within this angle of the camera's line of
+    # sight to it. 50° keeps a side face turned by a careless hand and rejects the top face of a
+    # cube on the floor seen from the robot's camera (about 60-70° at 0.5-1.5 m) or carried.
+    max_face_angle_deg: float = 50.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.corner_refinement, CornerRefinement):
@@ -89,6 +95,9 @@ class MarkerConfig:
                 f"marker marker_length_m: expected 0 < length < cube_size_m = {self.cube_size_m}, "
                 f"got {self.marker_length_m!r}"
             )
+        a = self.max_face_angle_deg
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not (0.0 < a < 90.0):
+            raise ConfigError(f"marker max_face_angle_deg: expected a number in (0, 90), got {a!r}")
         n = self.debounce_frames
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ConfigError(f"marker debounce_frames: expected an integer >= 1, got {self.debounce_frames!r}")
@@ -126,6 +135,14 @@ class MarkerDetection:
     def distance(self) -> float:
         """Camera-to-marker-centre distance |CP| in metres."""
         return float(np.linalg.norm(self.tvec))
+
+    @property
+    def view_angle(self) -> float:
+        """Angle (rad) between the face's normal and the line of sight from the face to the
+        camera: 0 frontal, pi/2 edge-on. IPPE's two-fold ambiguity of a single square mirrors the
+        tilt about the line of sight, so this angle is the same for either solution."""
+        ray = -self.tvec / max(float(np.linalg.norm(self.tvec)), 1e-12)
+        return float(math.acos(max(-1.0, min(1.0, float(np.dot(self.normal, ray))))))
 
 
 class MarkerInterface:
@@ -205,13 +222,26 @@ class MarkerInterface:
         return out
 
     def choose(self, detections: list[MarkerDetection]) -> MarkerDetection | None:
-        """The most frontal cube face among the detections of the cube's ids.
+        """The cube face that is deliberately shown, or None: the largest of the faces whose
+        normal is within ``max_face_angle_deg`` of the line of sight.
 
         Faces of one cube lie at about the same distance, so the one that looks largest is the one
-        seen most squarely. The image area is used rather than the estimated normal because a
-        single marker's orientation becomes ambiguous a couple of metres away, its area does not.
+        seen most squarely; the angle rule on top keeps a face seen obliquely (the top of a cube
+        on the floor, or a carried cube's) from counting when the face meant is hidden.
         """
-        mine = [d for d in detections if d.marker_id in self._events]
+        limit = math.radians(self.config.max_face_angle_deg)
+        shown = [d for d in self.cube_faces(detections) if d.view_angle <= limit]
+        if not shown:
+            return None
+        return max(shown, key=lambda d: (d.area_px, -d.reprojection_error))
+
+    def cube_faces(self, detections: list[MarkerDetection]) -> list[MarkerDetection]:
+        """The detections of the cube's own ids."""
+        return [d for d in detections if d.marker_id in self._events]
+
+    def largest_face(self, detections: list[MarkerDetection]) -> MarkerDetection | None:
+        """The cube face that looks largest, shown or not: where the cube is."""
+        mine = self.cube_faces(detections)
         if not mine:
             return None
         return max(mine, key=lambda d: (d.area_px, -d.reprojection_error))
@@ -233,20 +263,21 @@ class MarkerInterface:
                 f"marker interface: expected a uint8 image array, got {type(observation).__name__}"
             )
         dets: list[MarkerDetection] = []
-        chosen = None
+        seen = None
         if self._roi is not None:
             dets = self.detect(observation, self._roi)
-            chosen = self.choose(dets)
-            if chosen is not None and not self._well_inside(dets, self._roi):
-                chosen = None  # part of the cube may be cut off by the window: look at everything
-        if chosen is None:
+            seen = self.largest_face(dets)
+            if seen is not None and not self._well_inside(dets, self._roi):
+                seen = None  # part of the cube may be cut off by the window: look at everything
+        if seen is None:
             dets = self.detect(observation)
-            chosen = self.choose(dets)
-        self._roi = self._next_roi(dets) if self.config.roi_tracking and chosen is not None else None
+            seen = self.largest_face(dets)
+        chosen = self.choose(dets)
+        self._roi = self._next_roi(dets) if self.config.roi_tracking and seen is not None else None
         self.last_detections = tuple(dets)
         self.last_chosen = chosen
         events = self._debounce(t, None if chosen is None else chosen.marker_id)
-        return InterfaceOutput(events, None if chosen is None else self.target_from(chosen))
+        return InterfaceOutput(events, None if seen is None else self.target_from(seen))
 
     def _next_roi(self, detections: list[MarkerDetection]) -> tuple[int, int, int, int]:
         """The window for the next frame: the cube's markers' bounding box grown by its own size

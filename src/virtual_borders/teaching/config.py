@@ -27,10 +27,15 @@ class BorderSource(Enum):
     ROBOT_PATH: the paper, the robot's own pose history while recording. MARKER_TRAIL: the marker
     positions observed in the map frame while recording (the path the person actually showed; the
     follower's path lags behind it and cuts its corners).
+
+    FUSED (the default): the marker trail, except where the person swung the cube round a robot
+    that stood still (leading it round a corner): there the robot's position (see
+    ``teaching.fusion``). Accurate whether the person walks the line or leads the robot.
     """
 
     ROBOT_PATH = "robot_path"
     MARKER_TRAIL = "marker_trail"
+    FUSED = "fused"
 
 
 def _check_positive(owner: object, allow_zero: tuple[str, ...] = ()) -> None:
@@ -68,9 +73,23 @@ class ControllerConfig:
     heading_deadband_rad: float = math.radians(3.0)
     # A gap between commands longer than this means the loop stalled: restart from rest.
     stale_after_s: float = 0.5
+    # The robot disc (TurtleBot 2 / Kobuki: 0.18 m) and the clearance kept from mapped obstacles
+    # on top of it: the follower never drives the disc closer than this to an occupied cell of
+    # the prior, whatever the target does.
+    robot_radius_m: float = 0.18
+    obstacle_margin_m: float = 0.05
+    # While recording, a robot that has stood for ``TeachingConfig.stall_after_s`` with the target
+    # inside the stop distance comes closer, down to this (an acute corner: the person waits for
+    # the robot, the robot for the person). Not below what the camera still sees.
+    min_stop_distance_m: float = 0.35
 
     def __post_init__(self) -> None:
-        _check_positive(self, allow_zero=("stop_distance_m", "heading_deadband_rad"))
+        _check_positive(self, allow_zero=("stop_distance_m", "heading_deadband_rad", "obstacle_margin_m"))
+        if self.min_stop_distance_m > self.stop_distance_m and self.stop_distance_m > 0:
+            raise ConfigError(
+                f"ControllerConfig.min_stop_distance_m: expected <= stop_distance_m = {self.stop_distance_m}, "
+                f"got {self.min_stop_distance_m!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -78,7 +97,7 @@ class TeachingConfig:
     """Settings of one teaching session (lengths in metres, times in seconds)."""
 
     keep_off_method: KeepOffMethod = KeepOffMethod.EXACT
-    border_source: BorderSource = BorderSource.ROBOT_PATH
+    border_source: BorderSource = BorderSource.FUSED
     # The paper: teaching is done once the robot has not moved for 10 s in Keep Off.
     done_after_still_s: float = 10.0
     # "Not moved": commanded |v|, |omega| below these and the pose within still_distance_m /
@@ -93,8 +112,37 @@ class TeachingConfig:
     # Extraction: RDP tolerance and recorder step, in map cells (the paper's 2.5 cm grid -> 1.25 cm).
     simplify_tolerance_cells: float = 0.5
     record_min_step_cells: float = 0.5
-    # Smaller enclosed areas are a failed recording, not a border.
-    min_area_m2: float = 0.05
+    # Smaller enclosed areas are a failed recording, not a border: the smallest teachable area.
+    # 0.25 m² is about two robot footprints (the TurtleBot 2 is 0.36 m wide); at most 0.5 m².
+    min_area_m2: float = 0.25
+    # Where the recorded path crosses itself, a loop smaller than this is a wobble (the usual
+    # overlap where a loop closes, a curl at a corner) and is cut off; a larger one makes the
+    # border genuinely self-intersecting, and the teaching fails.
+    max_crossing_loop_m2: float = 0.05
+    # The keep-off point must lie at least this far from the border, or the side is uncertain and
+    # the teaching fails: about 3 sigma of amcl-like localization (3 cm) plus the cube's detected
+    # position (a few cm at 1-2 m) plus half a map cell.
+    side_margin_m: float = 0.10
+    # Pose plausibility: a step between consecutive poses faster than these (plus the slack)
+    # is a localization jump. It pauses recording (never recorded) and, unless the pose comes
+    # back within ``jump_grace_s``, ends the teaching FAILED. Sized for a TurtleBot 2 (0.7 m/s,
+    # 180 deg/s) with room for amcl's corrections.
+    max_speed_m_s: float = 1.0
+    max_turn_rate_rad_s: float = 3.0
+    jump_slack_m: float = 0.08
+    jump_slack_rad: float = 0.15
+    jump_grace_s: float = 1.0
+    # Stall: no progress (the robot within still_distance_m) for this long while following is
+    # shown as ``StepResult.stalled``; it never ends a recording.
+    stall_after_s: float = 3.0
+    # Leaving the border: after the side is decided the robot backs off until its disc is this
+    # far (robot radius + this margin) clear of the keep-off side, at ``back_off_speed_m_s``;
+    # it gives up (and says why in the outcome) after ``back_off_timeout_s``.
+    # ``back_off`` False merges at once (a robot that is moved by hand, a test feeding poses).
+    back_off: bool = True
+    back_off_margin_m: float = 0.05
+    back_off_speed_m_s: float = 0.1
+    back_off_timeout_s: float = 15.0
     # A recording that runs past its start and retraces the beginning is cut where it came
     # closest to the start, if the cut-off tail stays this close to the path's beginning.
     close_loop_distance_m: float = 0.5
@@ -113,7 +161,14 @@ class TeachingConfig:
             raise ConfigError(
                 f"TeachingConfig.controller: expected a ControllerConfig, got {self.controller!r}"
             )
-        _check_positive(self, allow_zero=("close_loop_distance_m",))
+        _check_positive(
+            self, allow_zero=("close_loop_distance_m", "jump_slack_m", "jump_slack_rad", "back_off_margin_m")
+        )
+        if self.min_area_m2 > 0.5:
+            raise ConfigError(
+                f"TeachingConfig.min_area_m2: expected at most 0.5 m² (the smallest teachable area), "
+                f"got {self.min_area_m2!r}"
+            )
         if not (isinstance(self.border_value, int) and 1 <= self.border_value <= 100):
             raise ConfigError(
                 f"TeachingConfig.border_value: expected an integer in 1..100, got {self.border_value!r}"

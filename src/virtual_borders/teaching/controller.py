@@ -7,6 +7,7 @@ its previous command to honour the acceleration limits.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 
@@ -30,6 +31,9 @@ class VelocityCommand:
 
 STOP = VelocityCommand(0.0, 0.0)
 
+# A function that caps a command (e.g. to what the obstacle guard allows at the current pose).
+Limit = Callable[[VelocityCommand], VelocityCommand]
+
 # The step assumed for the first command after a start or a stall (s): one 10 Hz control period.
 _RESTART_DT_S = 0.1
 
@@ -43,8 +47,14 @@ class FollowMode(Enum):
     TURN = "turn"
 
 
-def desired_command(target: ArrayLike | None, mode: FollowMode, config: ControllerConfig) -> VelocityCommand:
-    """The unlimited command for a target (2,) in base_link (x forward, y left, metres)."""
+def desired_command(
+    target: ArrayLike | None, mode: FollowMode, config: ControllerConfig, stop_distance: float | None = None
+) -> VelocityCommand:
+    """The unlimited command for a target (2,) in base_link (x forward, y left, metres).
+
+    Inside the stop distance (``stop_distance``, default the config's) the robot only turns to
+    face the target, so a person who stepped round it is never lost from view."""
+    stop = config.stop_distance_m if stop_distance is None else stop_distance
     if target is None or mode is FollowMode.STOP:
         return STOP
     x, y = (float(c) for c in np.asarray(target, dtype=np.float64).reshape(2))
@@ -54,7 +64,7 @@ def desired_command(target: ArrayLike | None, mode: FollowMode, config: Controll
     if mode is FollowMode.FOLLOW:
         # Off-axis targets slow the robot so it turns first instead of sweeping a wide arc.
         alignment = max(0.0, 1.0 - abs(bearing) / config.turn_in_place_bearing_rad)
-        v = min(config.v_max, config.gain_v * max(0.0, rng - config.stop_distance_m)) * alignment
+        v = min(config.v_max, config.gain_v * max(0.0, rng - stop)) * alignment
     omega = _clamp(config.gain_omega * bearing, config.omega_max)
     if v == 0.0 and abs(bearing) < config.heading_deadband_rad:
         omega = 0.0
@@ -75,10 +85,24 @@ class FollowController:
         self._last = STOP
         self._last_t = None
 
-    def command(self, t: float, target: ArrayLike | None, mode: FollowMode) -> VelocityCommand:
-        """The command at time ``t`` (s) for ``target`` (2,) in base_link, or None when lost."""
+    def command(
+        self,
+        t: float,
+        target: ArrayLike | None,
+        mode: FollowMode,
+        stop_distance: float | None = None,
+        limit: Limit | None = None,
+    ) -> VelocityCommand:
+        """The command at time ``t`` (s) for ``target`` (2,) in base_link, or None when lost.
+        ``limit`` (e.g. the obstacle guard) caps the wanted command and, as a hard brake that may
+        exceed the comfortable deceleration, the command sent."""
+        return self.drive(t, desired_command(target, mode, self.config, stop_distance), limit)
+
+    def drive(self, t: float, want: VelocityCommand, limit: Limit | None = None) -> VelocityCommand:
+        """``want`` at time ``t`` within the acceleration limits (and ``limit``, see ``command``)."""
         cfg = self.config
-        want = desired_command(target, mode, cfg)
+        if limit is not None:
+            want = limit(want)
         if self._last_t is None or not (0.0 <= t - self._last_t <= cfg.stale_after_s):
             # After a stall the base has stopped on its own watchdog; ramp from rest over one
             # nominal step rather than from a command that is no longer true.
@@ -88,6 +112,8 @@ class FollowController:
         v = prev.v + _clamp(want.v - prev.v, cfg.accel_v * dt)
         omega = prev.omega + _clamp(want.omega - prev.omega, cfg.accel_omega * dt)
         out = VelocityCommand(v, omega)
+        if limit is not None:
+            out = limit(out)
         self._last, self._last_t = out, t
         return out
 

@@ -16,12 +16,19 @@ if TYPE_CHECKING:
 
 
 class TeachingState(Enum):
-    """The paper's three states (Start, Record, Keep Off) and IDLE before and after a teaching."""
+    """The paper's three states (Start, Record, Keep Off), IDLE before and after a teaching, and
+    BACK_OFF: the side is decided and the robot backs off the new border before it is merged."""
 
     IDLE = "idle"
     START = "start"
     RECORD = "record"
     KEEP_OFF = "keep_off"
+    BACK_OFF = "back_off"
+
+
+# States in which a teaching is under way and will end with an outcome: the one home of this set
+# (front ends use it to tell "teaching" from "idle").
+ACTIVE_STATES = frozenset({TeachingState.START, TeachingState.RECORD, TeachingState.KEEP_OFF, TeachingState.BACK_OFF})
 
 
 class OutcomeKind(Enum):

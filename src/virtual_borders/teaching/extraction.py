@@ -15,6 +15,7 @@ from ..core.geometry import (
     as_points,
     distinct_vertices,
     point_segment_distances,
+    signed_area,
     simplify,
 )
 from ..core.grid import OccupancyGrid
@@ -70,19 +71,69 @@ def trim_closing_overshoot(path: ArrayLike, close_distance: float) -> FloatArray
     return p.copy()
 
 
+def _first_crossing(p: FloatArray) -> tuple[int, int, FloatArray] | None:
+    """The first proper crossing (i, j, point) of edges i and j > i + 1 of the closed polygon."""
+    n = len(p)
+    if n < 4:
+        return None
+    a, b = p, np.roll(p, -1, axis=0)
+    d = b - a
+    for i in range(n - 2):
+        j = np.arange(i + 2, n if i > 0 else n - 1)
+        if len(j) == 0:
+            continue
+        r, q = d[i], d[j]
+        den = r[0] * q[:, 1] - r[1] * q[:, 0]
+        w = a[j] - a[i]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[:, 0] * q[:, 1] - w[:, 1] * q[:, 0]) / den
+            u = (w[:, 0] * r[1] - w[:, 1] * r[0]) / den
+        hit = (den != 0) & (t > 0) & (t < 1) & (u > 0) & (u < 1)
+        if np.any(hit):
+            k = int(np.argmax(hit))
+            return i, int(j[k]), a[i] + float(t[k]) * r
+    return None
+
+
+def remove_small_loops(polygon: ArrayLike, max_loop_m2: float, what: str = "recorded path") -> FloatArray:
+    """The polygon with every self-crossing resolved by cutting off the loop it closes, when that
+    loop is smaller than ``max_loop_m2`` (a wobble: the overlap where a recorded loop closes, a
+    curl where the person overshot a corner). A crossing whose both loops are larger is a
+    genuinely self-intersecting border: TeachingError naming the crossing."""
+    p = distinct_vertices(polygon)
+    for _ in range(len(p)):
+        hit = _first_crossing(p)
+        if hit is None:
+            return p
+        i, j, x = hit
+        inner = np.vstack([x, p[i + 1 : j + 1]])  # the loop between the two crossing edges
+        outer = np.vstack([p[: i + 1], x, p[j + 1 :]])
+        a_in, a_out = abs(signed_area(inner)), abs(signed_area(outer))
+        if min(a_in, a_out) > max_loop_m2:
+            raise TeachingError(
+                f"{what}: the border crosses itself at ({x[0]:.2f}, {x[1]:.2f}) m, enclosing "
+                f"{a_in:.2f} m² and {a_out:.2f} m²; record again without crossing your own path"
+            )
+        p = distinct_vertices(outer if a_out >= a_in else inner)
+    return p
+
+
 def extract_polygon(
     path: ArrayLike,
     tolerance_m: float,
     min_area_m2: float,
     close_distance_m: float = 0.0,
     what: str = "recorded path",
+    max_loop_m2: float | None = None,
 ) -> FloatArray:
     """The border polygon (M, 2), implicitly closed, from a recorded path (N, 2) in metres.
 
     The path is trimmed of a closing overshoot (see ``trim_closing_overshoot``), closed, and
     simplified with RDP so that no recorded point is farther than ``tolerance_m`` from it.
-    Self-crossings are kept: fusion fills them by the even-odd rule. Raises TeachingError when
-    fewer than 3 distinct points remain or the enclosed area is below ``min_area_m2``.
+    With ``max_loop_m2`` self-crossings are resolved by ``remove_small_loops`` (a genuine one
+    raises); without it they are kept and fusion fills them by the even-odd rule. Raises
+    TeachingError when fewer than 3 distinct points remain or the enclosed area is below
+    ``min_area_m2``.
     """
     try:
         p = as_points(path)
@@ -104,7 +155,11 @@ def extract_polygon(
             f"{what}: expected a path around an area, got {n_poly} distinct corners after "
             f"simplification (the path runs along a line)"
         )
-    area = even_odd_area(poly)
+    if max_loop_m2 is not None:
+        poly = remove_small_loops(poly, max_loop_m2, what)
+        if len(poly) < 3:
+            raise TeachingError(f"{what}: expected a path around an area, got a line after removing loops")
+    area = even_odd_area(poly) if max_loop_m2 is None else abs(signed_area(poly))
     if area < min_area_m2:
         raise TeachingError(
             f"{what}: expected an enclosed area of at least {min_area_m2:g} m², got {area:.3g} m²; "

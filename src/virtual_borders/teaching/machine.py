@@ -14,7 +14,7 @@ from enum import Enum
 from types import MappingProxyType
 
 from ..errors import TeachingError
-from .events import Event, EventKind, OutcomeKind, TeachingState
+from .events import ACTIVE_STATES, Event, EventKind, OutcomeKind, TeachingState
 
 
 class Action(Enum):
@@ -28,6 +28,7 @@ class Action(Enum):
     CANCEL = "cancel"  # discard the recording, map unchanged, stop
     CANCEL_AND_FOLLOW = "cancel_and_follow"  # green during a teaching: cancel, keep following
     CHECK_DONE = "check_done"  # KEEP_OFF tick: finished once the robot stood still long enough
+    CHECK_BACKED_OFF = "check_backed_off"  # BACK_OFF tick: merged once the robot is clear
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,13 @@ def _build_table() -> Mapping[tuple[TeachingState, EventKind], Transition]:
         (S.KEEP_OFF, E.CANCEL, S.IDLE, A.CANCEL, "cancelled while showing the keep-off side"),
         (S.KEEP_OFF, E.TARGET, S.KEEP_OFF, A.NONE, ""),
         (S.KEEP_OFF, E.TICK, S.KEEP_OFF, A.CHECK_DONE, ""),
+        # The side is decided; the robot leaves the border. Green or a cancel still discards it.
+        (S.BACK_OFF, E.GUIDE, S.START, A.CANCEL_AND_FOLLOW, "green while backing off cancels"),
+        (S.BACK_OFF, E.RECORD, S.BACK_OFF, A.IGNORE, "recording has ended: show green to cancel"),
+        (S.BACK_OFF, E.FINISH, S.BACK_OFF, A.NONE, "the side is decided"),
+        (S.BACK_OFF, E.CANCEL, S.IDLE, A.CANCEL, "cancelled while backing off"),
+        (S.BACK_OFF, E.TARGET, S.BACK_OFF, A.NONE, ""),
+        (S.BACK_OFF, E.TICK, S.BACK_OFF, A.CHECK_BACKED_OFF, ""),
     ]
     table = {(s, e): Transition(s, e, t, a, n) for s, e, t, a, n in rows}
     missing = [(s, e) for s in S for e in E if (s, e) not in table]
@@ -80,9 +88,6 @@ def _build_table() -> Mapping[tuple[TeachingState, EventKind], Transition]:
 
 
 TRANSITIONS: Mapping[tuple[TeachingState, EventKind], Transition] = _build_table()
-
-# States in which a teaching is under way and can end with an outcome.
-ACTIVE_STATES = frozenset({TeachingState.START, TeachingState.RECORD, TeachingState.KEEP_OFF})
 
 
 def transition(state: TeachingState, kind: EventKind) -> Transition:
@@ -101,6 +106,12 @@ class TeachingMachine:
         tr = transition(self.state, event.kind)
         self.state = tr.target
         return tr
+
+    def back_off(self) -> None:
+        """KEEP_OFF -> BACK_OFF: the side is decided, the robot leaves the border next."""
+        if self.state is not TeachingState.KEEP_OFF:
+            raise TeachingError(f"machine back_off: expected KEEP_OFF, got state {self.state.name}")
+        self.state = TeachingState.BACK_OFF
 
     def end(self, kind: OutcomeKind) -> None:
         """Finish the current teaching internally (DONE after the still time, FAILED when no

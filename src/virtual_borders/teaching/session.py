@@ -19,24 +19,27 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core.border import Border
+from ..core.border import Border, KeepOffSide
 from ..core.camera import CameraMount
 from ..core.fusion import apply_border
-from ..core.geometry import FloatArray, Pose2D, wrap_angle
+from ..core.geometry import FloatArray, Pose2D, point_in_polygon, point_segment_distances, wrap_angle
 from ..core.grid import OccupancyGrid
 from ..errors import BorderError, TeachingError
 from .config import BorderSource, KeepOffMethod, TeachingConfig
 from .controller import STOP, FollowController, FollowMode, VelocityCommand
-from .events import IGNORED_PREFIX, Event, EventKind, Outcome, OutcomeKind, TeachingState
+from .events import ACTIVE_STATES, IGNORED_PREFIX, Event, EventKind, Outcome, OutcomeKind, TeachingState
 from .extraction import extract_polygon
+from .fusion import fuse_border_path
 from .keepoff import KeepOffObservation, keep_off_point
 from .machine import Action, TeachingMachine, Transition
 from .recorder import PointTrail, PoseRecorder
+from .safety import ObstacleGuard
 
 if TYPE_CHECKING:
     from ..interfaces.base import HumanRobotInterface, Target
@@ -48,17 +51,31 @@ _MODE = {
     TeachingState.START: FollowMode.FOLLOW,
     TeachingState.RECORD: FollowMode.FOLLOW,
     TeachingState.KEEP_OFF: FollowMode.TURN,
+    TeachingState.BACK_OFF: FollowMode.STOP,  # driven by the back-off rule, not the target
+}
+
+_SOURCE_NAMES = {
+    BorderSource.ROBOT_PATH: "recorded robot path",
+    BorderSource.MARKER_TRAIL: "marker trail",
+    BorderSource.FUSED: "fused border path",
 }
 
 
 @dataclass(frozen=True)
 class StepResult:
     """The command to send now, the events handled this step (refused ones carry an
-    ``ignored: …`` detail; ticks are not listed) and the state after the step."""
+    ``ignored: …`` detail; ticks are not listed) and the state after the step.
+
+    ``stalled``: following, but the robot has made no progress for ``stall_after_s`` (it waits
+    for the person or the person for it); a state to show, never an end of the recording.
+    ``paused``: the pose jumped implausibly; nothing is recorded and the robot stands until the
+    pose comes back (or the teaching fails after ``jump_grace_s``)."""
 
     command: VelocityCommand
     events: tuple[Event, ...]
     state: TeachingState
+    stalled: bool = False
+    paused: bool = False
 
 
 @dataclass(frozen=True)
@@ -118,6 +135,8 @@ class TeachingSession:
         self._controller = FollowController(self.config.controller)
         self._queue: list[Event] = []
         self._last_t: float | None = None
+        self._guard: ObstacleGuard | None = None
+        self._guard_for: OccupancyGrid | None = None
         self._setup(prior)
 
     # ----------------------------------------------------------------- public state
@@ -176,7 +195,8 @@ class TeachingSession:
         if self._last_t is not None and t < self._last_t:
             raise TeachingError(f"session step: expected t >= {self._last_t} (the previous step), got {t}")
         self._last_t = t
-        pose = pose_in_map
+        pose = self._plausible(t, pose_in_map)
+        paused = self._jump_since is not None
         output = self.interface.observe(t, observation)
         queued, self._queue = self._queue, []
         reported = [self._dispatch(ev, t, pose) for ev in (*queued, *output.events)]
@@ -187,18 +207,33 @@ class TeachingSession:
 
         if self.state is TeachingState.RECORD and pose is not None:
             self._recorder.add(t, pose)
+            self._track.append((t, pose.x, pose.y, pose.theta))
         if self.state is TeachingState.KEEP_OFF and pose is not None:
             self._final_pose = pose
+        stalled = self._note_progress(t, pose)
 
-        command = self._command(t, pose)
+        command = self._back_off(t, pose) if self.state is TeachingState.BACK_OFF else self._command(t, pose)
         if self.state is TeachingState.KEEP_OFF:
             tr = self._machine.handle(Event(EventKind.TICK, t))
             if tr.action is Action.CHECK_DONE and self._still_long_enough(t, pose, command):
-                self._finish(t)
+                self._decide(t)
+                if self.state is TeachingState.BACK_OFF:
+                    command = self._back_off(t, pose)
         if self.state is TeachingState.IDLE and not command.is_zero:
             command = STOP
             self._controller.reset()
-        return StepResult(command, tuple(reported), self.state)
+        self._last_command = command
+        return StepResult(command, tuple(reported), self.state, stalled and self.state in ACTIVE_STATES, paused)
+
+    @property
+    def stalled(self) -> bool:
+        """Whether the robot is following but has made no progress for ``stall_after_s``."""
+        return self._stalled
+
+    @property
+    def track(self) -> FloatArray:
+        """Every pose (N, 4: t, x, y, theta) the session was given while recording (unthinned)."""
+        return np.asarray(self._track, dtype=np.float64).reshape(-1, 4)
 
     def border_variants(self) -> dict[tuple[BorderSource, KeepOffMethod], Border | str]:
         """Every (border source, keep-off method) combination built from this recording; a str is
@@ -234,6 +269,24 @@ class TeachingSession:
         self._target_map = None
         self._target_t = None
         self._target_visible = False
+        self._track: list[tuple[float, float, float, float]] = []
+        self._good: tuple[float, Pose2D] | None = None
+        self._jump_since: float | None = None
+        self._jump_note = ""
+        self._coast = (0.0, 0.0)
+        self._last_command = STOP
+        self._progress_anchor: tuple[float, Pose2D] | None = None
+        self._stalled = False
+        self._close_in = False
+        self._pending: Border | None = None
+        self._back_off_since: float | None = None
+        self._blocked_since: float | None = None
+        if prior is not None and prior is not self._guard_for:
+            c = self.config.controller
+            self._guard = ObstacleGuard(prior, c.robot_radius_m, c.obstacle_margin_m)
+            self._guard_for = prior
+        elif prior is None:
+            self._guard = self._guard_for = None
 
     def _dispatch(self, event: Event, t: float, pose: Pose2D | None) -> Event:
         before = self.state
@@ -253,9 +306,11 @@ class TeachingSession:
             self._begin_teaching()
             self._recorder.clear()
             self._trail.clear()
+            self._track.clear()
             self.record_started_t, self.finished_t = t, None
             if pose is not None:
                 self._recorder.add(t, pose)
+                self._track.append((t, pose.x, pose.y, pose.theta))
         elif a is Action.END_RECORD:
             if pose is not None:
                 self._recorder.add(t, pose, force=True)
@@ -271,6 +326,8 @@ class TeachingSession:
         elif a in (Action.CANCEL, Action.CANCEL_AND_FOLLOW):
             self._recorder.clear()
             self._trail.clear()
+            self._track.clear()
+            self._pending = None
             self._polygon = None
             self._keepoff_obs = None
             self.border = self.posterior = None
@@ -279,6 +336,9 @@ class TeachingSession:
     def _begin_teaching(self) -> None:
         if self.outcome is not None and self.outcome.kind is OutcomeKind.DONE and self.posterior is not None:
             self._prior = self.posterior
+            c = self.config.controller
+            self._guard = ObstacleGuard(self._prior, c.robot_radius_m, c.obstacle_margin_m)
+            self._guard_for = self._prior
         self.outcome = None
         self.border = self.posterior = None
         self._polygon = None
@@ -307,7 +367,205 @@ class TeachingSession:
         target = None
         if self._target_visible and self._target_map is not None:
             target = pose.inverse().transform_points(self._target_map.reshape(1, 2))[0]
-        return self._controller.command(t, target, _MODE[self.state])
+        stop = None
+        cfg = self.config.controller
+        if self.state is TeachingState.RECORD and target is not None:
+            rng = math.hypot(float(target[0]), float(target[1]))
+            if rng > cfg.stop_distance_m:
+                self._close_in = False  # the person moved on
+            elif self._stalled:
+                self._close_in = True  # both waiting at a corner: come closer
+            if self._close_in:
+                stop = cfg.min_stop_distance_m
+        return self._controller.command(t, target, _MODE[self.state], stop, self._limit(pose))
+
+    def _limit(self, pose: Pose2D) -> Callable[[VelocityCommand], VelocityCommand] | None:
+        """The obstacle guard at ``pose``: no speed from which the robot could not brake short of
+        a mapped obstacle (None without a prior)."""
+        guard = self._guard
+        if guard is None or not guard.has_obstacles:
+            return None
+        cfg = self.config.controller
+        horizon = cfg.v_max**2 / (2.0 * cfg.accel_v) + 0.1
+
+        def limit(cmd: VelocityCommand) -> VelocityCommand:
+            return guard.limit(pose, cmd, cfg.accel_v, horizon)
+
+        return limit
+
+    # ----------------------------------------------------------------- pose plausibility
+
+    def _plausible(self, t: float, pose: Pose2D | None) -> Pose2D | None:
+        """``pose`` if it is a plausible step from the last good pose; None (treated as no
+        localization: stand, record nothing) while it has jumped. Ends the teaching FAILED when
+        the pose has not come back within ``jump_grace_s``."""
+        if pose is None:
+            return None
+        if self.state not in ACTIVE_STATES or self._good is None:
+            self._good, self._jump_since = (t, pose), None
+            return pose
+        cfg = self.config
+        t0, good = self._good
+        dt = t - t0
+        d = math.hypot(pose.x - good.x, pose.y - good.y)
+        da = abs(wrap_angle(pose.theta - good.theta))
+        if self._jump_since is None:
+            v, w = cfg.max_speed_m_s, cfg.max_turn_rate_rad_s
+        else:
+            # Told to stand since the jump: it can only have coasted from its last command.
+            v, w = self._coast
+        if d <= v * dt + cfg.jump_slack_m and da <= w * dt + cfg.jump_slack_rad:
+            self._good, self._jump_since = (t, pose), None
+            return pose
+        if self._jump_since is None:
+            self._jump_since = t
+            self._coast = (abs(self._last_command.v), abs(self._last_command.omega))
+            self._jump_note = f"{d:.2f} m and {math.degrees(da):.0f}° in {dt:.2f} s"
+        if t - self._jump_since > cfg.jump_grace_s:
+            self._jump_since = None
+            self._fail(
+                t,
+                f"localization jumped ({self._jump_note}) and did not come back within "
+                f"{cfg.jump_grace_s:g} s; check the localization (re-localize the robot), then teach again",
+            )
+            self._good = (t, pose)
+        return None
+
+    # ----------------------------------------------------------------- stall
+
+    def _note_progress(self, t: float, pose: Pose2D | None) -> bool:
+        """Whether the robot has been following without progress for ``stall_after_s``."""
+        cfg = self.config
+        if self.state not in (TeachingState.START, TeachingState.RECORD) or pose is None:
+            self._progress_anchor, self._stalled = None, False
+            return False
+        anchor = self._progress_anchor
+        if anchor is None or math.hypot(pose.x - anchor[1].x, pose.y - anchor[1].y) > cfg.still_distance_m:
+            self._progress_anchor = (t, pose)
+            self._stalled = False
+        else:
+            self._stalled = t - anchor[0] >= cfg.stall_after_s
+        return self._stalled
+
+    # ----------------------------------------------------------------- the side and leaving
+
+    def _decide(self, t: float) -> None:
+        """KEEP_OFF has ended: make the border, check that its side is certain, then back off."""
+        if self._polygon is None:  # END_RECORD failed already; cannot happen in KEEP_OFF
+            self._fail(t, "no border polygon")
+            return
+        made = self._make_border(self._polygon, self.config.border_source, self.config.keep_off_method, t)
+        if isinstance(made, str):
+            self._fail(t, made)
+            return
+        doubt = self._side_doubt(made)
+        if doubt is not None:
+            self._fail(t, doubt)
+            return
+        if not self.config.back_off:
+            self._merge(t, made, None)
+            return
+        self._pending = made
+        self._back_off_since, self._blocked_since = t, None
+        self._machine.back_off()
+
+    def _side_doubt(self, border: Border) -> str | None:
+        """Why the keep-off side is not certain, or None: the keep-off point too near the border,
+        or another estimate of the side (the other keep-off method, another border source)
+        confidently on the other side."""
+        cfg = self.config
+        margin = cfg.side_margin_m
+        seed = np.asarray(border.seed, dtype=np.float64)
+        inside = point_in_polygon(seed, border.polygon)
+        gap = float(point_segment_distances(seed.reshape(1, 2), border.polygon)[0])
+        redo = "teach the border again and put the cube down"
+        if gap < margin:
+            return (
+                f"the keep-off point is {gap:.2f} m from the border, closer than {margin:g} m, so the "
+                f"side is uncertain; {redo} at least {margin:g} m into the side to keep off"
+            )
+        obs = self._keepoff_obs
+        assert obs is not None  # _make_border made a border
+        final = self._final_pose or obs.robot
+        for method in KeepOffMethod:
+            if method is cfg.keep_off_method:
+                continue
+            other = keep_off_point(method, obs, final, self.mount)
+            far = float(point_segment_distances(other.reshape(1, 2), border.polygon)[0]) >= margin
+            if far and point_in_polygon(other, border.polygon) != inside:
+                return (
+                    f"the keep-off indications disagree (the {cfg.keep_off_method.value} and {method.value} "
+                    f"keep-off points lie on different sides of the border); {redo} in clear view, "
+                    "on the floor, well inside the side to keep off"
+                )
+        for source in BorderSource:
+            if source is cfg.border_source:
+                continue
+            poly = self._polygon_or_reason(source)
+            if isinstance(poly, str):
+                continue
+            far = float(point_segment_distances(seed.reshape(1, 2), poly)[0]) >= margin
+            if far and point_in_polygon(seed, poly) != inside:
+                return (
+                    f"the side is ambiguous: the keep-off point lies on one side of the "
+                    f"{_SOURCE_NAMES[cfg.border_source]} and on the other of the {_SOURCE_NAMES[source]}; "
+                    f"{redo} farther from the border"
+                )
+        return None
+
+    def _free_side_clearance(self, border: Border, x: float, y: float) -> float:
+        """Distance (m) from (x, y) to the border, negative on the side kept off."""
+        p = np.array([[x, y]])
+        d = float(point_segment_distances(p, border.polygon)[0])
+        kept_off = point_in_polygon(p[0], border.polygon) == (border.side is KeepOffSide.INSIDE)
+        return -d if kept_off else d
+
+    def _back_off(self, t: float, pose: Pose2D | None) -> VelocityCommand:
+        """Leave the new border towards its free side until the disc is clear by the margin, then
+        merge it (DONE). Gives up, still DONE but saying why, on an obstacle or the timeout."""
+        border = self._pending
+        assert border is not None and self._back_off_since is not None
+        cfg = self.config
+        need = cfg.controller.robot_radius_m + cfg.back_off_margin_m
+        if pose is None:
+            self._controller.reset()
+            if t - self._back_off_since > cfg.back_off_timeout_s:
+                self._merge(t, border, "the robot could not back off the border: no localization")
+            return STOP
+        here = self._free_side_clearance(border, pose.x, pose.y)
+        if here >= need:
+            self._merge(t, border, None)
+            return STOP
+        probe = 0.05
+        c, sn = math.cos(pose.theta), math.sin(pose.theta)
+        ahead = self._free_side_clearance(border, pose.x + probe * c, pose.y + probe * sn)
+        behind = self._free_side_clearance(border, pose.x - probe * c, pose.y - probe * sn)
+        direction = 1.0 if ahead > behind else -1.0
+        want = VelocityCommand(direction * cfg.back_off_speed_m_s, 0.0)
+        limit = self._limit(pose)
+        allowed = want if limit is None else limit(want)
+        if abs(allowed.v) < 1e-3:
+            self._blocked_since = t if self._blocked_since is None else self._blocked_since
+        else:
+            self._blocked_since = None
+        why = None
+        if self._blocked_since is not None and t - self._blocked_since >= 2.0:
+            why = f"a mapped obstacle is in the way ({here + need:.2f} m of the {need:.2f} m needed is clear)"
+        elif t - self._back_off_since > cfg.back_off_timeout_s:
+            why = f"it did not get clear within {cfg.back_off_timeout_s:g} s"
+        if why is not None:
+            self._merge(t, border, f"the robot could not back off the border: {why}; move it off before navigating")
+            return STOP
+        return self._controller.drive(t, want, limit)
+
+    def _merge(self, t: float, border: Border, note: str | None) -> None:
+        self._pending = None
+        self.border = border
+        if self._prior is not None:
+            self.posterior = apply_border(self._prior, border)
+        self._machine.end(OutcomeKind.DONE)
+        reason = "border taught" if note is None else f"border taught; {note}"
+        self.outcome = Outcome(OutcomeKind.DONE, border, reason, t)
 
     def _still_long_enough(self, t: float, pose: Pose2D | None, command: VelocityCommand) -> bool:
         if pose is None or self._still_since is None:
@@ -326,21 +584,8 @@ class TeachingSession:
             return False
         return t - self._still_since >= cfg.done_after_still_s
 
-    def _finish(self, t: float) -> None:
-        if self._polygon is None:  # END_RECORD failed already; cannot happen in KEEP_OFF
-            self._fail(t, "no border polygon")
-            return
-        made = self._make_border(self._polygon, self.config.border_source, self.config.keep_off_method, t)
-        if isinstance(made, str):
-            self._fail(t, made)
-            return
-        self.border = made
-        if self._prior is not None:
-            self.posterior = apply_border(self._prior, made)
-        self._machine.end(OutcomeKind.DONE)
-        self.outcome = Outcome(OutcomeKind.DONE, made, "border taught", t)
-
     def _fail(self, t: float, reason: str) -> None:
+        self._pending = None
         self._machine.end(OutcomeKind.FAILED)
         self.border = self.posterior = None
         self.outcome = Outcome(OutcomeKind.FAILED, None, reason, t)
@@ -348,8 +593,17 @@ class TeachingSession:
     def _polygon_or_reason(self, source: BorderSource) -> FloatArray | str:
         if self.finished_t is None:
             return "recording not finished"
-        path = self._recorder.path if source is BorderSource.ROBOT_PATH else self._trail.points
-        what = "recorded robot path" if source is BorderSource.ROBOT_PATH else "marker trail"
+        if source is BorderSource.ROBOT_PATH:
+            path = self._recorder.path
+        elif source is BorderSource.MARKER_TRAIL:
+            path = self._trail.points
+        elif len(self._trail) < 3:
+            # No target positions (an interface that shows none, or the cube never seen while
+            # recording): the robot's path is all there is.
+            path = self._recorder.path
+        else:
+            path = fuse_border_path(self._trail.points, self._trail.times, self.track)
+        what = _SOURCE_NAMES[source]
         cfg = self.config
         try:
             return extract_polygon(
@@ -358,6 +612,7 @@ class TeachingSession:
                 min_area_m2=cfg.min_area_m2,
                 close_distance_m=cfg.close_loop_distance_m,
                 what=what,
+                max_loop_m2=cfg.max_crossing_loop_m2,
             )
         except TeachingError as exc:
             return str(exc)

@@ -1,0 +1,150 @@
+"""The fused border path: the marker trail, with the corners a person swung the cube round taken
+from the robot's path.
+
+What the session sees while recording are two time-stamped curves: where the cube was (the
+trail) and where the robot was (its pose track). Which of them is the border depends on how the
+person teaches:
+
+* a person who *walks the line* carries the cube along the border; the robot chases it, lags and
+  cuts every corner. The trail is the border; the robot's path is a rounded, shrunk copy.
+* a person who *leads the robot* drives it onto each corner (the cube held past the corner) and
+  then carries the cube round the robot onto the next edge while the robot turns on the spot.
+  The robot's path is the border; the trail bulges out in a lobe at every corner.
+
+Both agree on the straight parts: the cube is on the line there, ahead of the robot. They
+differ only where the cube *swings round a robot that stands still*: the robot turns on the spot
+while the cube moves across its line of sight at a roughly constant range. That is an act of
+leading, and the place the robot stands is the corner the person meant. A person who walks the
+line never does it: the cube moves along the line, the robot drives after it.
+
+So the fused path is the trail, except that every swing (see ``find_swings``) is cut out and
+replaced by the pivot, the robot's position during it: from the trail point nearest the pivot
+before the swing, through the pivot, to the trail point nearest the pivot after it. The held
+cube past the corner (the lobe's overshoot) and the arc round the robot both fall into the cut.
+
+Limits (see docs/teaching.md): a swing needs the robot to stand still while the cube sweeps at
+least ``min_sweep_rad``; a person who swings the cube round a robot that is still driving is
+read as walking, so that corner comes out of the trail (a lobe). A person who stands on the
+corner and waits while the robot turns there is read as leading, which is right as the robot
+stands on the corner then.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..core.geometry import FloatArray
+
+
+@dataclass(frozen=True)
+class FusionConfig:
+    """Thresholds of the swing detector (metres, seconds, radians).
+
+    ``still_speed_m_s``: the robot counts as standing (turning on the spot) below this speed,
+    measured over ``speed_window_s``. ``min_tangential``: of the cube's motion relative to the
+    robot, at least this fraction must be across the line of sight. ``min_sweep_rad``: a swing must
+    turn the cube's bearing around the pivot at least this much. ``search_m``: how far along the
+    trail before and after a swing the nearest point to the pivot is looked for.
+    """
+
+    min_sweep_rad: float = math.radians(35.0)
+    pivot_travel_m: float = 0.08
+    search_m: float = 1.0
+
+
+@dataclass(frozen=True)
+class Swing:
+    """One swing: trail indices [first, last] observed during it and the robot's position."""
+
+    first: int
+    last: int
+    pivot: FloatArray
+    sweep_rad: float
+
+
+def robot_positions_at(track: FloatArray, times: FloatArray) -> FloatArray:
+    """Robot positions (N, 2) at ``times`` (N,), interpolated in the track (M, 3: t, x, y)."""
+    t = np.asarray(times, dtype=np.float64)
+    return np.column_stack([np.interp(t, track[:, 0], track[:, 1]), np.interp(t, track[:, 0], track[:, 2])])
+
+
+def robot_speeds_at(track: FloatArray, times: FloatArray, window_s: float) -> FloatArray:
+    """The robot's mean speed (N,) over [t - window/2, t + window/2] for each of ``times``."""
+    t = np.asarray(times, dtype=np.float64)
+    a = robot_positions_at(track, t - 0.5 * window_s)
+    b = robot_positions_at(track, t + 0.5 * window_s)
+    lo = np.clip(t - 0.5 * window_s, track[0, 0], track[-1, 0])
+    hi = np.clip(t + 0.5 * window_s, track[0, 0], track[-1, 0])
+    span = np.maximum(hi - lo, 1e-6)
+    speeds: FloatArray = np.hypot(*(b - a).T) / span
+    return speeds
+
+
+def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, config: FusionConfig) -> list[Swing]:
+    """The places where the robot turned on the spot (its heading changed by ``min_sweep_rad``
+    within ``pivot_travel_m`` of travel) while the cube was carried round it: the corners the
+    person led it round. ``track`` (M, 4): t, x, y, theta."""
+    n = len(trail)
+    if n < 3 or len(track) < 2:
+        return []
+    t, x, y = track[:, 0], track[:, 1], track[:, 2]
+    th = np.unwrap(track[:, 3])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    swings: list[Swing] = []
+    i, m = 0, len(t)
+    while i < m:
+        j = int(np.searchsorted(s, s[i] + config.pivot_travel_m, side="right")) - 1
+        if j > i and abs(th[j] - th[i]) >= config.min_sweep_rad:
+            k = j
+            # Extend while the turn goes on within twice the travel.
+            while k + 1 < m and s[k + 1] - s[i] <= 2.0 * config.pivot_travel_m and abs(th[k + 1] - th[i]) > abs(
+                th[k] - th[i]
+            ):
+                k += 1
+            first = int(np.searchsorted(trail_t, t[i]))
+            last = max(first, min(n - 1, int(np.searchsorted(trail_t, t[k], side="right")) - 1))
+            first = min(first, n - 1)
+            pivot = np.array([x[i : k + 1].mean(), y[i : k + 1].mean()])
+            swings.append(Swing(first, last, pivot, float(abs(th[k] - th[i]))))
+            i = k + 1
+        else:
+            i += 1
+    return swings
+
+
+def fuse_border_path(
+    trail: ArrayLike, trail_t: ArrayLike, track: ArrayLike, config: FusionConfig | None = None
+) -> FloatArray:
+    """The fused border path (K, 2): the trail with every swing replaced by its pivot.
+
+    ``trail`` (N, 2), ``trail_t`` (N,): the cube's map positions and times while recording;
+    ``track`` (M, 3): t, x, y of the robot at every step while recording.
+    """
+    cfg = config or FusionConfig()
+    p = np.asarray(trail, dtype=np.float64).reshape(-1, 2)
+    tt = np.asarray(trail_t, dtype=np.float64).reshape(-1)
+    tr = np.asarray(track, dtype=np.float64).reshape(-1, 4)
+    swings = find_swings(p, tt, tr, cfg)
+    if not swings:
+        return p.copy()
+    seg = np.hypot(*np.diff(p, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    out: list[FloatArray] = []
+    cursor = 0
+    for sw in swings:
+        lo = max(cursor, int(np.searchsorted(s, s[sw.first] - cfg.search_m)))
+        before = np.arange(min(lo, sw.first), sw.first + 1)
+        a = int(before[np.argmin(np.hypot(*(p[before] - sw.pivot).T))])
+        hi = int(np.searchsorted(s, s[sw.last] + cfg.search_m, side="right"))
+        after = np.arange(sw.last, max(sw.last + 1, min(len(p), hi)))
+        b = int(after[np.argmin(np.hypot(*(p[after] - sw.pivot).T))])
+        out.append(p[cursor : a + 1])
+        out.append(sw.pivot.reshape(1, 2))
+        cursor = b
+    out.append(p[cursor:])
+    fused: FloatArray = np.vstack(out)
+    return fused
