@@ -498,19 +498,28 @@ class TeachingSession:
                     f"keep-off points lie on different sides of the border); {redo} in clear view, "
                     "on the floor, well inside the side to keep off"
                 )
+        # Another border source confidently on the other side, and none confidently on this one:
+        # the robot's path of a person who walked the line is a shrunk copy that may miss the
+        # point, so one dissent alone (with the trail agreeing) is not doubt.
+        support, dissent = 0, None
         for source in BorderSource:
             if source is cfg.border_source:
                 continue
             poly = self._polygon_or_reason(source)
             if isinstance(poly, str):
                 continue
-            far = float(point_segment_distances(seed.reshape(1, 2), poly)[0]) >= margin
-            if far and point_in_polygon(seed, poly) != inside:
-                return (
-                    f"the side is ambiguous: the keep-off point lies on one side of the "
-                    f"{_SOURCE_NAMES[cfg.border_source]} and on the other of the {_SOURCE_NAMES[source]}; "
-                    f"{redo} farther from the border"
-                )
+            if float(point_segment_distances(seed.reshape(1, 2), poly)[0]) < margin:
+                continue
+            if point_in_polygon(seed, poly) == inside:
+                support += 1
+            elif dissent is None:
+                dissent = source
+        if dissent is not None and support == 0:
+            return (
+                f"the side is ambiguous: the keep-off point lies on one side of the "
+                f"{_SOURCE_NAMES[cfg.border_source]} and on the other of the {_SOURCE_NAMES[dissent]}; "
+                f"{redo} farther from the border"
+            )
         return None
 
     def _free_side_clearance(self, border: Border, x: float, y: float) -> float:
@@ -536,15 +545,22 @@ class TeachingSession:
         if here >= need:
             self._merge(t, border, None)
             return STOP
-        probe = 0.05
-        c, sn = math.cos(pose.theta), math.sin(pose.theta)
-        ahead = self._free_side_clearance(border, pose.x + probe * c, pose.y + probe * sn)
-        behind = self._free_side_clearance(border, pose.x - probe * c, pose.y - probe * sn)
-        direction = 1.0 if ahead > behind else -1.0
-        want = VelocityCommand(direction * cfg.back_off_speed_m_s, 0.0)
+        # The way out: straight away from the nearest border point (towards it when on the
+        # kept-off side), driving whichever end of the robot faces it, turning first if needed.
+        q = _nearest_on_polygon(border.polygon, pose.x, pose.y)
+        away = math.atan2(pose.y - q[1], pose.x - q[0])
+        heading = away if here >= 0 else away + math.pi
+        err = wrap_angle(heading - pose.theta)
+        direction = 1.0
+        if abs(err) > math.pi / 2:
+            direction, err = -1.0, wrap_angle(err - math.pi)
+        ctl = cfg.controller
+        omega = max(-ctl.omega_max, min(ctl.omega_max, ctl.gain_omega * err))
+        v = direction * cfg.back_off_speed_m_s if abs(err) < math.radians(20.0) else 0.0
+        want = VelocityCommand(v, omega)
         limit = self._limit(pose)
         allowed = want if limit is None else limit(want)
-        if abs(allowed.v) < 1e-3:
+        if want.v != 0.0 and abs(allowed.v) < 1e-3:
             self._blocked_since = t if self._blocked_since is None else self._blocked_since
         else:
             self._blocked_since = None
@@ -645,3 +661,16 @@ class TeachingSession:
             )
         except BorderError as exc:
             return str(exc)
+
+
+def _nearest_on_polygon(polygon: FloatArray, x: float, y: float) -> FloatArray:
+    """The point (2,) of the closed polygon's edges nearest to (x, y)."""
+    a = np.asarray(polygon, dtype=np.float64)
+    b = np.roll(a, -1, axis=0)
+    ab = b - a
+    p = np.array([x, y])
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    f = np.clip(np.einsum("ij,ij->i", p - a, ab) / den, 0.0, 1.0)
+    c = a + f[:, None] * ab
+    out: FloatArray = c[int(np.argmin(np.hypot(*(c - p).T)))]
+    return out
