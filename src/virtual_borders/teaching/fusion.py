@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.geometry import FloatArray
+from ..core.geometry import FloatArray, point_segment_distances
 
 
 @dataclass(frozen=True)
@@ -51,8 +51,13 @@ class FusionConfig:
     trail before and after a swing the nearest point to the pivot is looked for.
     """
 
-    min_sweep_rad: float = math.radians(35.0)
-    pivot_travel_m: float = 0.08
+    min_turn_rad: float = math.radians(35.0)
+    pivot_travel_m: float = 0.3
+    on_trail_m: float = 0.15
+    still_speed_m_s: float = 0.03
+    min_in_place_fraction: float = 0.38
+    max_reach_m: float = 1.2
+    min_sweep_fraction: float = 0.5
     search_m: float = 1.0
 
 
@@ -85,34 +90,58 @@ def robot_speeds_at(track: FloatArray, times: FloatArray, window_s: float) -> Fl
 
 
 def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, config: FusionConfig) -> list[Swing]:
-    """The places where the robot turned on the spot (its heading changed by ``min_sweep_rad``
-    within ``pivot_travel_m`` of travel) while the cube was carried round it: the corners the
-    person led it round. ``track`` (M, 4): t, x, y, theta."""
+    """The corners the person led the robot round: where the robot's heading turned by at least
+    ``min_turn_rad`` within ``pivot_travel_m`` of travel, at a place the cube itself had passed
+    (within ``on_trail_m`` of the trail). ``track`` (M, 4): t, x, y, theta of the robot."""
     n = len(trail)
-    if n < 3 or len(track) < 2:
+    if n < 3 or len(track) < 3:
         return []
     t, x, y = track[:, 0], track[:, 1], track[:, 2]
     th = np.unwrap(track[:, 3])
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    ahead = np.minimum(len(t) - 1, np.searchsorted(s, s + config.pivot_travel_m, side="right") - 1)
+    turn = th[ahead] - th
+    turning = np.abs(turn) >= config.min_turn_rad
     swings: list[Swing] = []
     i, m = 0, len(t)
     while i < m:
-        j = int(np.searchsorted(s, s[i] + config.pivot_travel_m, side="right")) - 1
-        if j > i and abs(th[j] - th[i]) >= config.min_sweep_rad:
-            k = j
-            # Extend while the turn goes on within twice the travel.
-            while k + 1 < m and s[k + 1] - s[i] <= 2.0 * config.pivot_travel_m and abs(th[k + 1] - th[i]) > abs(
-                th[k] - th[i]
-            ):
-                k += 1
-            first = int(np.searchsorted(trail_t, t[i]))
-            last = max(first, min(n - 1, int(np.searchsorted(trail_t, t[k], side="right")) - 1))
-            first = min(first, n - 1)
-            pivot = np.array([x[i : k + 1].mean(), y[i : k + 1].mean()])
-            swings.append(Swing(first, last, pivot, float(abs(th[k] - th[i]))))
-            i = k + 1
-        else:
+        if not turning[i]:
             i += 1
+            continue
+        j = i
+        while j + 1 < m and turning[j + 1] and np.sign(turn[j + 1]) == np.sign(turn[i]):
+            j += 1
+        lo, hi = i, int(ahead[j])
+        # The pivot: where the robot stood halfway through the turn.
+        half = 0.5 * (th[lo] + th[hi])
+        k = lo + int(np.argmin(np.abs(th[lo : hi + 1] - half)))
+        pivot = np.array([x[k], y[k]])
+        near = float(point_segment_distances(pivot.reshape(1, 2), trail, closed=False)[0])
+        first = min(n - 1, int(np.searchsorted(trail_t, t[lo])))
+        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t[hi], side="right")) - 1))
+        # The cube went round the robot: it stayed within reach, and its bearing from the pivot
+        # turned with the robot (a person walking on along the next edge leaves it behind).
+        rel = trail[first : last + 1] - pivot
+        bearing = np.unwrap(np.arctan2(rel[:, 1], rel[:, 0]))
+        sweep = float(abs(bearing[-1] - bearing[0])) if len(bearing) > 1 else 0.0
+        reach = float(np.max(np.hypot(*rel.T))) if len(rel) else math.inf
+        robot_turn = float(abs(th[hi] - th[lo]))
+        # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
+        ds = np.diff(s[lo : hi + 1])
+        dth = np.abs(np.diff(th[lo : hi + 1]))
+        standing = ds / np.maximum(np.diff(t[lo : hi + 1]), 1e-6) < config.still_speed_m_s
+        in_place = float(np.sum(dth[standing])) / max(float(np.sum(dth)), 1e-12)
+        if (
+            in_place >= config.min_in_place_fraction
+            and near <= config.on_trail_m
+            and reach <= config.max_reach_m
+            and sweep >= config.min_sweep_fraction * robot_turn
+        ):
+            if swings and first <= swings[-1].last:  # overlapping turns: one corner
+                prev = swings.pop()
+                first = prev.first
+            swings.append(Swing(first, last, pivot, robot_turn))
+        i = j + 1
     return swings
 
 
@@ -139,9 +168,7 @@ def fuse_border_path(
         lo = max(cursor, int(np.searchsorted(s, s[sw.first] - cfg.search_m)))
         before = np.arange(min(lo, sw.first), sw.first + 1)
         a = int(before[np.argmin(np.hypot(*(p[before] - sw.pivot).T))])
-        hi = int(np.searchsorted(s, s[sw.last] + cfg.search_m, side="right"))
-        after = np.arange(sw.last, max(sw.last + 1, min(len(p), hi)))
-        b = int(after[np.argmin(np.hypot(*(p[after] - sw.pivot).T))])
+        b = min(len(p) - 1, sw.last + 1)
         out.append(p[cursor : a + 1])
         out.append(sw.pivot.reshape(1, 2))
         cursor = b

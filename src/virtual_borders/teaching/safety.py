@@ -50,9 +50,19 @@ class ObstacleGuard:
         u = (self._c * dx + self._s * dy) / g.resolution
         v = (-self._s * dx + self._c * dy) / g.resolution
         ix, iy = math.floor(u), math.floor(v)
-        if 0 <= ix < g.width and 0 <= iy < g.height:
-            return float(self._clear[iy, ix])
-        return math.inf
+        if not (0 <= ix < g.width and 0 <= iy < g.height):
+            return math.inf
+        # Bilinear between cell centres, so the clearance changes within a cell too (a robot
+        # too close must be able to tell a move away from a move closer).
+        fu, fv = u - 0.5, v - 0.5
+        x0, y0 = math.floor(fu), math.floor(fv)
+        ax, ay = fu - x0, fv - y0
+        x0c, x1c = min(max(x0, 0), g.width - 1), min(max(x0 + 1, 0), g.width - 1)
+        y0c, y1c = min(max(y0, 0), g.height - 1), min(max(y0 + 1, 0), g.height - 1)
+        c = self._clear
+        top = (1 - ax) * c[y0c, x0c] + ax * c[y0c, x1c]
+        bottom = (1 - ax) * c[y1c, x0c] + ax * c[y1c, x1c]
+        return float((1 - ay) * top + ay * bottom)
 
     def free_distance(self, pose: Pose2D, direction: float, curvature: float, horizon: float) -> float:
         """How far (m, up to ``horizon``) the disc can travel along the arc of ``curvature`` (1/m)
@@ -64,8 +74,12 @@ class ObstacleGuard:
         inside = prev < self.keep  # already too close: only ways out are allowed
         step_min = 0.5 * self.grid.resolution
         s = 0.0
-        while s < horizon:
-            step = step_min if inside else max(step_min, prev - self.keep)
+        for _ in range(200):
+            if s >= horizon:
+                break
+            # 0.8 of the clearance left: the field is a cell-wise lower bound, not exactly
+            # 1-Lipschitz, so a full step could land just past the boundary.
+            step = step_min if inside else max(step_min, 0.8 * (prev - self.keep))
             s_next = min(horizon, s + step)
             x, y = _along(pose, direction * s_next, curvature)
             c = self.clearance(x, y)
@@ -74,7 +88,7 @@ class ObstacleGuard:
             if inside and c >= self.keep:
                 inside = False
             s, prev = s_next, c
-        return horizon
+        return min(s, horizon)
 
     def limit(self, pose: Pose2D, command: VelocityCommand, decel: float, horizon: float) -> VelocityCommand:
         """``command`` with its forward speed capped so the robot can brake at ``decel`` (m/s²)

@@ -547,9 +547,7 @@ class TeachingSession:
             return STOP
         # The way out: straight away from the nearest border point (towards it when on the
         # kept-off side), driving whichever end of the robot faces it, turning first if needed.
-        q = _nearest_on_polygon(border.polygon, pose.x, pose.y)
-        away = math.atan2(pose.y - q[1], pose.x - q[0])
-        heading = away if here >= 0 else away + math.pi
+        heading = _way_out(border, pose.x, pose.y)
         err = wrap_angle(heading - pose.theta)
         direction = 1.0
         if abs(err) > math.pi / 2:
@@ -663,14 +661,21 @@ class TeachingSession:
             return str(exc)
 
 
-def _nearest_on_polygon(polygon: FloatArray, x: float, y: float) -> FloatArray:
-    """The point (2,) of the closed polygon's edges nearest to (x, y)."""
-    a = np.asarray(polygon, dtype=np.float64)
+def _way_out(border: Border, x: float, y: float) -> float:
+    """The direction (rad) that leads from (x, y) away from the border's kept-off side: the normal
+    of the nearest border edge, pointing to the free side (defined on the border line too)."""
+    a = np.asarray(border.polygon, dtype=np.float64)
     b = np.roll(a, -1, axis=0)
     ab = b - a
     p = np.array([x, y])
     den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
     f = np.clip(np.einsum("ij,ij->i", p - a, ab) / den, 0.0, 1.0)
-    c = a + f[:, None] * ab
-    out: FloatArray = c[int(np.argmin(np.hypot(*(c - p).T)))]
-    return out
+    near = a + f[:, None] * ab
+    k = int(np.argmin(np.hypot(*(near - p).T)))
+    edge = ab[k] / math.sqrt(float(den[k]))
+    normal = np.array([-edge[1], edge[0]])
+    probe = near[k] + 0.01 * normal
+    kept_off = point_in_polygon(probe, border.polygon) == (border.side is KeepOffSide.INSIDE)
+    if kept_off:
+        normal = -normal
+    return math.atan2(float(normal[1]), float(normal[0]))

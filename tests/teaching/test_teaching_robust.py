@@ -1,0 +1,424 @@
+"""The side is never silently wrong, following is safe near obstacles, stalls and localization
+jumps are states, and the robot leaves the border it taught."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from teaching_helpers import MOUNT, simulate_teaching, square, target_for
+
+from virtual_borders.core.border import KeepOffSide
+from virtual_borders.core.geometry import Pose2D, point_in_polygon, point_segment_distances, signed_area
+from virtual_borders.core.grid import OCCUPIED, OccupancyGrid
+from virtual_borders.errors import ConfigError, TeachingError
+from virtual_borders.interfaces.scripted import ScriptedInterface
+from virtual_borders.teaching.config import BorderSource, ControllerConfig, TeachingConfig
+from virtual_borders.teaching.controller import VelocityCommand
+from virtual_borders.teaching.events import ACTIVE_STATES, Event, EventKind, OutcomeKind, TeachingState
+from virtual_borders.teaching.extraction import extract_polygon, remove_small_loops
+from virtual_borders.teaching.fusion import fuse_border_path
+from virtual_borders.teaching.safety import ObstacleGuard
+from virtual_borders.teaching.session import TeachingSession
+
+BORDER = square(2.0, 1.0, 1.0)
+PRIOR = OccupancyGrid.filled(200, 200, 0.025)  # 5 m x 5 m, all free
+
+
+# ------------------------------------------------------------------ the side is certain or failed
+
+
+def test_keep_off_point_too_close_to_the_border_fails_and_leaves_the_map() -> None:
+    near = np.array([2.0, 1.05])  # 5 cm inside the bottom edge, below the 10 cm margin
+    run = simulate_teaching(BORDER, near, prior=PRIOR)
+    s = run.session
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
+    assert "from the border" in s.outcome.reason and "at least 0.1 m" in s.outcome.reason
+    assert s.border is None and s.posterior is None
+
+
+def test_keep_off_point_beyond_the_margin_is_accepted() -> None:
+    ok = np.array([2.0, 1.2])
+    run = simulate_teaching(BORDER, ok, prior=PRIOR)
+    assert run.session.outcome is not None and run.session.outcome.kind is OutcomeKind.DONE, run.session.outcome
+
+
+def test_margin_is_a_config_value() -> None:
+    near = np.array([2.0, 1.05])
+    run = simulate_teaching(BORDER, near, config=TeachingConfig(side_margin_m=0.02), prior=PRIOR)
+    assert run.session.outcome is not None and run.session.outcome.kind is OutcomeKind.DONE
+
+
+def _recorded(iface: ScriptedInterface, config: TeachingConfig) -> tuple[TeachingSession, float]:
+    """A session that recorded BORDER walked by the robot with the cube on the line ahead."""
+    s = TeachingSession(iface, MOUNT, config, prior=PRIOR)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    ring = np.vstack([BORDER, BORDER[:1]])
+    t = 0.0
+    for a, b in zip(ring[:-1], ring[1:]):
+        heading = math.atan2(*(b - a)[::-1])
+        for f in np.linspace(0.0, 1.0, 40, endpoint=False):
+            p = a + f * (b - a)
+            pose = Pose2D(float(p[0]), float(p[1]), heading)
+            iface.set_target(target_for(pose, p))
+            s.step(t, pose, None)
+            t += 0.1
+        # turn on the spot at the corner, within a TurtleBot's turn rate
+        for k in range(1, 11):
+            pose = Pose2D(float(b[0]), float(b[1]), heading + k * math.pi / 20)
+            iface.set_target(target_for(pose, b))
+            s.step(t, pose, None)
+            t += 0.1
+    assert s.state is TeachingState.RECORD
+    return s, t
+
+
+def test_disagreeing_keep_off_indications_fail() -> None:
+    """The exact point lies inside, the paper's heading-distance point far outside."""
+    iface = ScriptedInterface()
+    cfg = TeachingConfig(done_after_still_s=1.0, back_off=False)
+    s, t = _recorded(iface, cfg)
+    pose = Pose2D(1.0, 1.0, math.pi / 4)  # turned during the last corner to face the inside
+    iface.push(Event(EventKind.FINISH, t))
+    inside = target_for(pose, np.array([1.5, 1.5]))
+    # A reported camera distance of 4 m puts the paper's point 4 m ahead, beyond the square.
+    from virtual_borders.interfaces.base import Target
+
+    iface.set_target(Target(inside.position_robot, 4.0))
+    for k in range(40):
+        s.step(t + 0.1 * k, pose, None)
+        if s.outcome is not None:
+            break
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
+    assert "disagree" in s.outcome.reason
+    assert s.posterior is None
+
+
+def test_agreeing_indications_are_done() -> None:
+    iface = ScriptedInterface()
+    cfg = TeachingConfig(done_after_still_s=1.0, back_off=False)
+    s, t = _recorded(iface, cfg)
+    pose = Pose2D(1.0, 1.0, math.pi / 4)
+    iface.push(Event(EventKind.FINISH, t))
+    iface.set_target(target_for(pose, np.array([1.5, 1.5])))
+    for k in range(40):
+        s.step(t + 0.1 * k, pose, None)
+        if s.outcome is not None:
+            break
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
+    assert s.border is not None and s.border.side is KeepOffSide.INSIDE
+
+
+def test_genuine_self_intersection_fails_with_the_crossing_named() -> None:
+    eight = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]])  # a bow tie of two 1 m² lobes
+    path = np.vstack([np.linspace(a, b, 50) for a, b in zip(eight, np.roll(eight, -1, axis=0))])
+    with pytest.raises(TeachingError, match=r"crosses itself at \(1.00, 1.00\)"):
+        extract_polygon(path, 0.0125, 0.25, close_distance_m=0.0, max_loop_m2=0.05)
+
+
+def test_closing_overlap_is_trimmed_before_judging() -> None:
+    """A loop that runs on past its start and curls back across the first edge is not a bow tie."""
+    ring = np.vstack([np.linspace(a, b, 40, endpoint=False) for a, b in zip(BORDER, np.roll(BORDER, -1, axis=0))])
+    tail = np.array([[1.05, 0.97], [1.15, 0.93], [1.2, 1.05], [1.1, 1.08]])  # past the start and back
+    poly = extract_polygon(np.vstack([ring, tail]), 0.0125, 0.25, close_distance_m=0.5, max_loop_m2=0.05)
+    assert abs(abs(signed_area(poly)) - 4.0) < 0.05
+
+
+def test_small_crossing_loop_is_cut_off() -> None:
+    """The person overshot the corner (2, 0) by 10 cm and came back across the edge: the 40 cm²
+    curl is cut off, the square stays."""
+    curl = np.array([[0.0, 0.0], [2.1, 0.0], [2.05, -0.08], [1.95, 0.1], [2.0, 2.0], [0.0, 2.0]])
+    out = remove_small_loops(curl, 0.05)
+    assert abs(abs(signed_area(out)) - 4.0) < 0.1
+    assert float(np.max(out[:, 0])) < 2.05 and float(np.min(out[:, 1])) > -0.01
+    with pytest.raises(TeachingError, match="crosses itself"):
+        remove_small_loops(curl, 0.001)
+
+
+def test_area_below_the_smallest_teachable_area_fails() -> None:
+    small = square(0.4, 1.0, 1.0)  # 0.16 m², below the default 0.25 m²
+    run = simulate_teaching(small, np.array([1.2, 1.2]), prior=PRIOR, lead=0.6)
+    s = run.session
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
+    assert "at least 0.25 m²" in s.outcome.reason
+    assert s.posterior is None
+
+
+def test_smallest_teachable_area_is_at_most_half_a_square_metre() -> None:
+    assert TeachingConfig().min_area_m2 <= 0.5
+    with pytest.raises(ConfigError, match="min_area_m2"):
+        TeachingConfig(min_area_m2=0.6)
+
+
+# ------------------------------------------------------------------ the fused border
+
+
+def test_fused_path_keeps_the_trail_of_a_person_walking_the_line() -> None:
+    trail = np.array([[x, 0.0] for x in np.linspace(0, 2, 41)] + [[2.0, y] for y in np.linspace(0.05, 2, 40)])
+    tt = np.arange(len(trail)) * 0.1
+    # The robot lags 0.5 m and cuts the corner, turning gradually while it drives.
+    lag = np.clip(tt - 1.5, 0, None)
+    track = []
+    for k, t in enumerate(tt):
+        s = 0.3 * lag[k]
+        if s < 1.7:
+            track.append((t, s, 0.0, 0.0))
+        else:
+            a = min(1.0, (s - 1.7) / 0.6)
+            track.append(
+                (
+                    t,
+                    1.7 + 0.3 * math.sin(a * math.pi / 2),
+                    0.3 * (1 - math.cos(a * math.pi / 2)) + max(0.0, s - 2.3),
+                    a * math.pi / 2,
+                )
+            )
+    out = fuse_border_path(trail, tt, np.array(track))
+    assert np.array_equal(out, trail)
+
+
+def test_fused_path_takes_the_corner_a_robot_was_led_round() -> None:
+    """The cube is held 0.5 m past the corner (2, 0), then swung round the robot standing on it."""
+    edge1 = [(x, 0.0) for x in np.linspace(0.0, 2.5, 51)]
+    arc = [(2.0 + 0.5 * math.cos(a), 0.5 * math.sin(a)) for a in np.linspace(0.05, math.pi / 2, 20)]
+    edge2 = [(2.0, y) for y in np.linspace(0.55, 2.0, 30)]
+    trail = np.array(edge1 + arc + edge2)
+    n1, n2 = len(edge1), len(arc)
+    tt = np.concatenate(
+        [np.arange(n1) * 0.1, n1 * 0.1 + 2.0 + np.arange(n2) * 0.1, (n1 + n2) * 0.1 + 2.0 + np.arange(len(edge2)) * 0.1]
+    )
+    track = []
+    for t in np.arange(0.0, tt[-1] + 0.05, 0.05):
+        if t < tt[n1 - 1] + 2.0:  # driving onto the corner
+            track.append((t, min(2.0, 0.4 * t), 0.0, 0.0))
+        elif t < tt[n1 + n2 - 1]:  # turning on the spot
+            f = (t - tt[n1 - 1] - 2.0) / (tt[n1 + n2 - 1] - tt[n1 - 1] - 2.0)
+            track.append((t, 2.0, 0.0, f * math.pi / 2))
+        else:
+            track.append((t, 2.0, min(2.0, 0.4 * (t - tt[n1 + n2 - 1])), math.pi / 2))
+    out = fuse_border_path(trail, tt, np.array(track))
+    # The overshoot past the corner and the arc are gone; the corner is where the robot turned.
+    assert float(np.max(out[:, 0])) < 2.05
+    assert float(np.min(np.hypot(out[:, 0] - 2.0, out[:, 1]))) < 0.02
+    assert np.all(point_segment_distances(out, np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), closed=False) < 0.03)
+
+
+def test_border_variants_include_every_source() -> None:
+    run = simulate_teaching(BORDER, np.array([2.0, 2.0]), prior=PRIOR)
+    variants = run.session.border_variants()
+    assert {s for s, _ in variants} == set(BorderSource)
+    assert TeachingConfig().border_source is BorderSource.FUSED
+
+
+# ------------------------------------------------------------------ obstacles
+
+
+def _wall_grid() -> OccupancyGrid:
+    data = np.zeros((200, 200), dtype=np.int8)
+    data[:, 120:124] = OCCUPIED  # a wall at x = 3.0 .. 3.1 m
+    return OccupancyGrid(data, 0.025)
+
+
+def test_robot_stops_short_of_a_mapped_obstacle_the_target_leads_it_past() -> None:
+    grid = _wall_grid()
+    iface = ScriptedInterface()
+    cfg = TeachingConfig()
+    s = TeachingSession(iface, MOUNT, cfg, prior=grid)
+    target = np.array([4.5, 2.5])  # beyond the wall: the cube leads the robot straight at it
+    pose = Pose2D(1.0, 2.5, 0.0)
+    iface.push(Event(EventKind.GUIDE, 0.0))
+    dt = 0.05
+    closest = math.inf
+    for k in range(600):
+        t = k * dt
+        iface.set_target(target_for(pose, target))
+        c = s.step(t, pose, None).command
+        pose = Pose2D(
+            pose.x + c.v * math.cos(pose.theta) * dt,
+            pose.y + c.v * math.sin(pose.theta) * dt,
+            pose.theta + c.omega * dt,
+        )
+        closest = min(closest, 3.0 - pose.x)
+    keep = cfg.controller.robot_radius_m + cfg.controller.obstacle_margin_m
+    assert closest >= keep - 0.01  # never closer than the disc plus margin
+    assert closest < keep + 0.15  # but it did come up to the wall
+    assert s.state is TeachingState.START
+
+
+def test_guard_allows_turning_and_leaving_when_too_close() -> None:
+    guard = ObstacleGuard(_wall_grid(), 0.18, 0.05)
+    pose = Pose2D(2.85, 2.5, 0.0)  # 0.15 m from the wall, inside the kept clearance
+    assert guard.limit(pose, VelocityCommand(0.3, 0.0), 0.5, 0.3).v == 0.0
+    assert guard.limit(pose, VelocityCommand(0.0, 1.0), 0.5, 0.3).omega == 1.0
+    back = guard.limit(pose, VelocityCommand(-0.2, 0.0), 0.5, 0.3)
+    assert back.v == -0.2
+    far = Pose2D(1.0, 2.5, 0.0)
+    assert guard.limit(far, VelocityCommand(0.3, 0.0), 0.5, 0.3).v == 0.3
+
+
+# ------------------------------------------------------------------ stall and acute corners
+
+
+def test_stall_is_a_state_that_never_ends_the_recording() -> None:
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, TeachingConfig(), prior=PRIOR)
+    pose = Pose2D(1.0, 1.0, 0.0)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    results = []
+    for k in range(200):  # 20 s with the cube 0.3 m ahead and nobody moving
+        iface.set_target(target_for(pose, np.array([1.3, 1.0])))
+        results.append(s.step(0.1 * k, pose, None))
+    assert not results[10].stalled
+    assert results[-1].stalled and results[-1].state is TeachingState.RECORD
+    assert s.outcome is None
+
+
+def test_robot_closes_in_at_an_acute_corner_when_both_wait() -> None:
+    """The cube stands 0.45 m ahead (inside the 0.5 m stop distance): after the stall time the
+    robot comes closer, down to the minimum stop distance, instead of waiting forever."""
+    iface = ScriptedInterface()
+    cfg = TeachingConfig()
+    s = TeachingSession(iface, MOUNT, cfg, prior=PRIOR)
+    pose = Pose2D(1.0, 1.0, 0.0)
+    cube = np.array([1.45, 1.0])
+    iface.push(Event(EventKind.RECORD, 0.0))
+    dt = 0.1
+    for k in range(150):
+        iface.set_target(target_for(pose, cube))
+        c = s.step(k * dt, pose, None).command
+        pose = Pose2D(pose.x + c.v * math.cos(pose.theta) * dt, pose.y, pose.theta + c.omega * dt)
+    gap = float(cube[0] - pose.x)
+    assert gap < 0.45 - 0.05
+    assert gap >= cfg.controller.min_stop_distance_m - 0.02
+    assert s.state is TeachingState.RECORD
+
+
+def test_target_inside_the_stop_distance_is_turned_to() -> None:
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, TeachingConfig(), prior=PRIOR)
+    pose = Pose2D(1.0, 1.0, 0.0)
+    iface.push(Event(EventKind.GUIDE, 0.0))
+    for k in range(5):
+        iface.set_target(target_for(pose, np.array([1.0, 1.3])))  # 0.3 m to the left
+        c = s.step(0.1 * k, pose, None).command
+    assert c.v == 0.0 and c.omega > 0.0
+
+
+# ------------------------------------------------------------------ leaving the border
+
+
+def test_robot_backs_off_the_new_border_before_done() -> None:
+    inside = np.array([2.0, 2.0])
+    states: list[TeachingState] = []
+    run = simulate_teaching(BORDER, inside, prior=PRIOR, hooks=lambda t, s: states.append(s.state))
+    s = run.session
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
+    assert s.outcome.reason == "border taught"
+    assert TeachingState.BACK_OFF in states
+    last = run.poses[-1]
+    cfg = s.config
+    clear = float(point_segment_distances(np.array([[last.x, last.y]]), s.border.polygon)[0])  # type: ignore[union-attr]
+    assert not point_in_polygon((last.x, last.y), s.border.polygon)  # type: ignore[union-attr]
+    assert clear >= cfg.controller.robot_radius_m + cfg.back_off_margin_m - 0.01
+
+
+def test_back_off_blocked_by_an_obstacle_says_why() -> None:
+    """A wall just below the square's bottom edge, where the robot stands: the way off the kept-off
+    square is blocked, so the border is taught and the outcome says the robot could not leave."""
+    data = np.zeros((200, 200), dtype=np.int8)
+    data[:36, :] = OCCUPIED  # y < 0.9 m
+    grid = OccupancyGrid(data, 0.025)
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, TeachingConfig(done_after_still_s=1.0), prior=grid)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    t = 0.0
+    ring = np.vstack([BORDER, BORDER[:1]])
+    for a, b in zip(ring[:-1], ring[1:]):
+        for f in np.linspace(0.0, 1.0, 40, endpoint=False):
+            p = a + f * (b - a)
+            s.step(t, Pose2D(float(p[0]), float(p[1]), 0.0), None)
+            t += 0.1
+    for x in np.linspace(1.0, 1.5, 11):  # on past the start to the middle of the bottom edge
+        s.step(t, Pose2D(float(x), 1.0, 0.0), None)
+        t += 0.1
+    iface.push(Event(EventKind.FINISH, t))
+    pose = Pose2D(1.5, 1.0, 0.0)
+    for k in range(1, 21):  # turn to face the keep-off point inside, within the turn rate
+        t += 0.1
+        pose = Pose2D(1.5, 1.0, k * math.pi / 40)
+        iface.set_target(target_for(pose, np.array([1.5, 2.0])))
+        s.step(t, pose, None)
+    for _ in range(400):
+        t += 0.1
+        s.step(t, pose, None)  # the robot stays: the guard allows no way out
+        if s.outcome is not None:
+            break
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
+    assert "could not back off" in s.outcome.reason and "obstacle" in s.outcome.reason
+    assert s.border is not None and s.border.side is KeepOffSide.INSIDE
+
+
+# ------------------------------------------------------------------ pose plausibility
+
+
+def _recording(config: TeachingConfig | None = None) -> tuple[TeachingSession, ScriptedInterface]:
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, config or TeachingConfig(), prior=PRIOR)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    return s, iface
+
+
+def test_localization_jump_pauses_and_fails_without_recording_it() -> None:
+    s, iface = _recording()
+    t = 0.0
+    for k in range(20):
+        t = 0.1 * k
+        s.step(t, Pose2D(1.0 + 0.02 * k, 1.0, 0.0), None)
+    n = len(s.recorded_path)
+    res = None
+    for k in range(1, 15):  # 2 m away, for 1.4 s
+        res = s.step(t + 0.1 * k, Pose2D(3.4, 1.0, 0.0), None)
+        if s.outcome is not None:
+            break
+        assert res.paused and res.command.is_zero
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED
+    assert s.outcome.reason.startswith("localization jumped (2.0")
+    assert len(s.recorded_path) == n
+    assert float(np.max(s.recorded_path[:, 0])) < 1.5
+
+
+def test_localization_glitch_that_comes_back_is_never_recorded() -> None:
+    s, iface = _recording()
+    t = 0.0
+    for k in range(20):
+        t = 0.1 * k
+        s.step(t, Pose2D(1.0 + 0.02 * k, 1.0, 0.0), None)
+    for k in range(1, 4):  # a 0.3 s glitch of 2 m
+        assert s.step(t + 0.1 * k, Pose2D(3.4, 1.0, 0.0), None).paused
+    res = s.step(t + 0.4, Pose2D(1.38, 1.0, 0.0), None)
+    assert not res.paused and s.state is TeachingState.RECORD and s.outcome is None
+    assert float(np.max(s.recorded_path[:, 0])) < 1.5
+
+
+def test_plausible_motion_is_not_a_jump() -> None:
+    s, iface = _recording()
+    for k in range(50):  # 0.7 m/s and 2.5 rad/s, a fast TurtleBot
+        res = s.step(0.1 * k, Pose2D(1.0 + 0.07 * k, 1.0, 0.25 * k), None)
+        assert not res.paused
+    assert s.outcome is None
+
+
+def test_active_states_live_in_events() -> None:
+    assert {TeachingState.START, TeachingState.RECORD, TeachingState.KEEP_OFF, TeachingState.BACK_OFF} == ACTIVE_STATES
+
+
+def test_new_config_values_are_validated() -> None:
+    with pytest.raises(ConfigError, match="side_margin_m"):
+        TeachingConfig(side_margin_m=-0.1)
+    with pytest.raises(ConfigError, match="jump_grace_s"):
+        TeachingConfig(jump_grace_s=0.0)
+    with pytest.raises(ConfigError, match="min_stop_distance_m"):
+        ControllerConfig(stop_distance_m=0.4, min_stop_distance_m=0.5)
+    with pytest.raises(ConfigError, match="robot_radius_m"):
+        ControllerConfig(robot_radius_m=0.0)
