@@ -203,3 +203,52 @@ def test_roi_that_cuts_the_cube_falls_back_to_full_frame() -> None:
     iface.observe(0.1, far)
     iface.observe(0.2, near)
     assert iface.last_chosen is not None and iface.last_chosen.marker_id == 1
+
+
+def _oblique_red_frame(rng: np.random.Generator) -> np.ndarray:
+    """The cube 0.45 m ahead, a corner towards the robot: the red top, seen from above at about
+    52°, looks larger than either side face (both at about 62°)."""
+    cam_from_cube = MOUNT.camera_from_base() @ base_from_cube(0.45, 0.0, facing_yaw(0.45, 0.0, GREEN_YAW) + math.pi / 4)
+    return render_cube(INTR, cam_from_cube, LAYOUT, textured_background(INTR, rng), rng)
+
+
+def test_oblique_red_top_face_never_counts() -> None:
+    rng = np.random.default_rng(5)
+    iface = _iface()
+    frame = _oblique_red_frame(rng)
+    dets = iface.detect(frame)
+    largest = iface.largest_face(dets)
+    assert largest is not None and largest.marker_id == 2  # the old largest-face rule picked red
+    assert math.degrees(largest.view_angle) > iface.config.max_face_angle_deg
+    assert iface.choose(dets) is None
+    out = iface.observe(0.0, frame)
+    assert out.target is not None  # the cube is still followed
+    assert np.linalg.norm(out.target.position_robot - [0.45, 0.0]) < 0.05
+
+
+def test_oblique_red_face_does_not_end_a_recording(frames: dict[str, np.ndarray]) -> None:
+    from virtual_borders.core.geometry import Pose2D
+    from virtual_borders.teaching.events import TeachingState
+    from virtual_borders.teaching.session import TeachingSession
+
+    rng = np.random.default_rng(6)
+    session = TeachingSession(_iface(), MOUNT)
+    pose = Pose2D(1.0, 1.0, 0.0)
+    t = 0.0
+    for _ in range(3):
+        session.step(t, pose, frames["blue"])
+        t += 0.1
+    assert session.state is TeachingState.RECORD
+    for _ in range(10):  # far more than the debounce
+        session.step(t, pose, _oblique_red_frame(rng))
+        t += 0.1
+    assert session.state is TeachingState.RECORD and session.outcome is None
+    for _ in range(3):  # the red face shown squarely still finishes
+        session.step(t, pose, frames["red"])
+        t += 0.1
+    assert session.state is not TeachingState.RECORD
+
+
+def test_face_angle_limit_is_validated() -> None:
+    with pytest.raises(ConfigError, match="max_face_angle_deg"):
+        MarkerConfig(max_face_angle_deg=95.0)

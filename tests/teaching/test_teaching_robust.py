@@ -3,6 +3,7 @@ jumps are states, and the robot leaves the border it taught."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -56,7 +57,7 @@ def _recorded(iface: ScriptedInterface, config: TeachingConfig) -> tuple[Teachin
     iface.push(Event(EventKind.RECORD, 0.0))
     ring = np.vstack([BORDER, BORDER[:1]])
     t = 0.0
-    for a, b in zip(ring[:-1], ring[1:]):
+    for a, b in itertools.pairwise(ring):
         heading = math.atan2(*(b - a)[::-1])
         for f in np.linspace(0.0, 1.0, 40, endpoint=False):
             p = a + f * (b - a)
@@ -334,7 +335,7 @@ def test_back_off_blocked_by_an_obstacle_says_why() -> None:
     iface.push(Event(EventKind.RECORD, 0.0))
     t = 0.0
     ring = np.vstack([BORDER, BORDER[:1]])
-    for a, b in zip(ring[:-1], ring[1:]):
+    for a, b in itertools.pairwise(ring):
         for f in np.linspace(0.0, 1.0, 40, endpoint=False):
             p = a + f * (b - a)
             s.step(t, Pose2D(float(p[0]), float(p[1]), 0.0), None)
@@ -370,7 +371,7 @@ def _recording(config: TeachingConfig | None = None) -> tuple[TeachingSession, S
 
 
 def test_localization_jump_pauses_and_fails_without_recording_it() -> None:
-    s, iface = _recording()
+    s, _iface = _recording()
     t = 0.0
     for k in range(20):
         t = 0.1 * k
@@ -389,7 +390,7 @@ def test_localization_jump_pauses_and_fails_without_recording_it() -> None:
 
 
 def test_localization_glitch_that_comes_back_is_never_recorded() -> None:
-    s, iface = _recording()
+    s, _iface = _recording()
     t = 0.0
     for k in range(20):
         t = 0.1 * k
@@ -402,7 +403,7 @@ def test_localization_glitch_that_comes_back_is_never_recorded() -> None:
 
 
 def test_plausible_motion_is_not_a_jump() -> None:
-    s, iface = _recording()
+    s, _iface = _recording()
     for k in range(50):  # 0.7 m/s and 2.5 rad/s, a fast TurtleBot
         res = s.step(0.1 * k, Pose2D(1.0 + 0.07 * k, 1.0, 0.25 * k), None)
         assert not res.paused

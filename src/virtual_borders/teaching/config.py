@@ -93,6 +93,39 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
+class FusionConfig:
+    """How the FUSED border source tells a corner the robot was led round (see
+    ``teaching.fusion``). Lengths in metres, angles in radians, speeds in m/s.
+
+    A corner is a turn of the robot's heading by at least ``min_turn_rad`` within
+    ``pivot_travel_m`` of travel, at least ``min_in_place_fraction`` of it made below
+    ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
+    cube's trail, while the cube stayed within ``max_reach_m`` of it and its bearing turned by at
+    least ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
+    nearest the pivot up to ``search_m`` back along the trail.
+
+    The defaults come from where the two ways of teaching separate in simulation: a robot led
+    round a corner turned 45-100 % of it standing, one chasing a walked line at most 30 %.
+    """
+
+    min_turn_rad: float = math.radians(35.0)
+    pivot_travel_m: float = 0.3
+    still_speed_m_s: float = 0.03
+    min_in_place_fraction: float = 0.38
+    on_trail_m: float = 0.15
+    max_reach_m: float = 1.2
+    min_sweep_fraction: float = 0.5
+    search_m: float = 1.0
+
+    def __post_init__(self) -> None:
+        _check_positive(self)
+        for name in ("min_in_place_fraction", "min_sweep_fraction"):
+            v = getattr(self, name)
+            if not 0.0 < v <= 1.0:
+                raise ConfigError(f"FusionConfig.{name}: expected a fraction in (0, 1], got {v!r}")
+
+
+@dataclass(frozen=True)
 class TeachingConfig:
     """Settings of one teaching session (lengths in metres, times in seconds)."""
 
@@ -109,6 +142,7 @@ class TeachingConfig:
     # The robot keeps heading for the last seen target this long, then stops.
     target_lost_timeout_s: float = 0.5
     controller: ControllerConfig = field(default_factory=ControllerConfig)
+    fusion: FusionConfig = field(default_factory=FusionConfig)
     # Extraction: RDP tolerance and recorder step, in map cells (the paper's 2.5 cm grid -> 1.25 cm).
     simplify_tolerance_cells: float = 0.5
     record_min_step_cells: float = 0.5
@@ -157,6 +191,8 @@ class TeachingConfig:
             raise ConfigError(
                 f"TeachingConfig.border_source: expected a BorderSource, got {self.border_source!r}"
             )
+        if not isinstance(self.fusion, FusionConfig):
+            raise ConfigError(f"TeachingConfig.fusion: expected a FusionConfig, got {self.fusion!r}")
         if not isinstance(self.controller, ControllerConfig):
             raise ConfigError(
                 f"TeachingConfig.controller: expected a ControllerConfig, got {self.controller!r}"

@@ -1,9 +1,9 @@
-"""The fused border path: the marker trail, with the corners a person swung the cube round taken
+"""The fused border path: the marker trail, with the corners a person led the robot round taken
 from the robot's path.
 
-What the session sees while recording are two time-stamped curves: where the cube was (the
-trail) and where the robot was (its pose track). Which of them is the border depends on how the
-person teaches:
+While recording the session sees two time-stamped curves: where the cube was (the trail) and
+where the robot was (its pose track). Which of them is the border depends on how the person
+teaches:
 
 * a person who *walks the line* carries the cube along the border; the robot chases it, lags and
   cuts every corner. The trail is the border; the robot's path is a rounded, shrunk copy.
@@ -11,22 +11,22 @@ person teaches:
   then carries the cube round the robot onto the next edge while the robot turns on the spot.
   The robot's path is the border; the trail bulges out in a lobe at every corner.
 
-Both agree on the straight parts: the cube is on the line there, ahead of the robot. They
-differ only where the cube *swings round a robot that stands still*: the robot turns on the spot
-while the cube moves across its line of sight at a roughly constant range. That is an act of
-leading, and the place the robot stands is the corner the person meant. A person who walks the
-line never does it: the cube moves along the line, the robot drives after it.
+On the straight parts both agree: the cube is on the line, ahead of the robot. They differ only
+at corners, and there the robot's own motion tells the two apart. A robot that was led round a
+corner *turned on the spot at a place the cube itself had passed*: most of its turn was made
+standing (``min_in_place_fraction`` of it below ``still_speed_m_s``) and it stood within
+``on_trail_m`` of the trail. A robot chasing a person who walks the line turns as it drives and
+cuts inside the corner, away from the trail.
 
-So the fused path is the trail, except that every swing (see ``find_swings``) is cut out and
-replaced by the pivot, the robot's position during it: from the trail point nearest the pivot
-before the swing, through the pivot, to the trail point nearest the pivot after it. The held
-cube past the corner (the lobe's overshoot) and the arc round the robot both fall into the cut.
+So the fused path is the trail, except at each such corner (``find_swings``): from the trail
+point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
+pivot, to the first trail point after the turn. The held cube past the corner and the arc round
+the robot, the lobe, fall into the cut.
 
-Limits (see docs/teaching.md): a swing needs the robot to stand still while the cube sweeps at
-least ``min_sweep_rad``; a person who swings the cube round a robot that is still driving is
-read as walking, so that corner comes out of the trail (a lobe). A person who stands on the
-corner and waits while the robot turns there is read as leading, which is right as the robot
-stands on the corner then.
+Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
+as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
+spot at a corner of a walked line is read as led there, so that corner is where it stood (within
+``on_trail_m`` of the trail, so the error is at most that).
 """
 
 from __future__ import annotations
@@ -38,55 +38,18 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.geometry import FloatArray, point_segment_distances
-
-
-@dataclass(frozen=True)
-class FusionConfig:
-    """Thresholds of the swing detector (metres, seconds, radians).
-
-    ``still_speed_m_s``: the robot counts as standing (turning on the spot) below this speed,
-    measured over ``speed_window_s``. ``min_tangential``: of the cube's motion relative to the
-    robot, at least this fraction must be across the line of sight. ``min_sweep_rad``: a swing must
-    turn the cube's bearing around the pivot at least this much. ``search_m``: how far along the
-    trail before and after a swing the nearest point to the pivot is looked for.
-    """
-
-    min_turn_rad: float = math.radians(35.0)
-    pivot_travel_m: float = 0.3
-    on_trail_m: float = 0.15
-    still_speed_m_s: float = 0.03
-    min_in_place_fraction: float = 0.38
-    max_reach_m: float = 1.2
-    min_sweep_fraction: float = 0.5
-    search_m: float = 1.0
+from .config import FusionConfig
 
 
 @dataclass(frozen=True)
 class Swing:
-    """One swing: trail indices [first, last] observed during it and the robot's position."""
+    """One corner the robot was led round: the trail indices [first, last] observed while it
+    turned, where it stood (``pivot``, (2,) m) and how far it turned (rad)."""
 
     first: int
     last: int
     pivot: FloatArray
-    sweep_rad: float
-
-
-def robot_positions_at(track: FloatArray, times: FloatArray) -> FloatArray:
-    """Robot positions (N, 2) at ``times`` (N,), interpolated in the track (M, 3: t, x, y)."""
-    t = np.asarray(times, dtype=np.float64)
-    return np.column_stack([np.interp(t, track[:, 0], track[:, 1]), np.interp(t, track[:, 0], track[:, 2])])
-
-
-def robot_speeds_at(track: FloatArray, times: FloatArray, window_s: float) -> FloatArray:
-    """The robot's mean speed (N,) over [t - window/2, t + window/2] for each of ``times``."""
-    t = np.asarray(times, dtype=np.float64)
-    a = robot_positions_at(track, t - 0.5 * window_s)
-    b = robot_positions_at(track, t + 0.5 * window_s)
-    lo = np.clip(t - 0.5 * window_s, track[0, 0], track[-1, 0])
-    hi = np.clip(t + 0.5 * window_s, track[0, 0], track[-1, 0])
-    span = np.maximum(hi - lo, 1e-6)
-    speeds: FloatArray = np.hypot(*(b - a).T) / span
-    return speeds
+    turn_rad: float
 
 
 def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, config: FusionConfig) -> list[Swing]:
@@ -148,10 +111,10 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
 def fuse_border_path(
     trail: ArrayLike, trail_t: ArrayLike, track: ArrayLike, config: FusionConfig | None = None
 ) -> FloatArray:
-    """The fused border path (K, 2): the trail with every swing replaced by its pivot.
+    """The fused border path (K, 2): the trail with every led corner replaced by its pivot.
 
     ``trail`` (N, 2), ``trail_t`` (N,): the cube's map positions and times while recording;
-    ``track`` (M, 3): t, x, y of the robot at every step while recording.
+    ``track`` (M, 4): t, x, y, theta of the robot at every step while recording.
     """
     cfg = config or FusionConfig()
     p = np.asarray(trail, dtype=np.float64).reshape(-1, 2)

@@ -616,7 +616,7 @@ class TeachingSession:
             # recording): the robot's path is all there is.
             path = self._recorder.path
         else:
-            path = fuse_border_path(self._trail.points, self._trail.times, self.track)
+            path = fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion)
         what = _SOURCE_NAMES[source]
         cfg = self.config
         try:
