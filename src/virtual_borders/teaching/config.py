@@ -102,20 +102,23 @@ class FusionConfig:
     ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
     cube's trail, while the cube stayed within ``max_reach_m`` of it and its bearing turned by at
     least ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
-    nearest the pivot up to ``search_m`` back along the trail.
+    nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
+    position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
 
     The defaults come from where the two ways of teaching separate in simulation: a robot led
-    round a corner turned 45-100 % of it standing, one chasing a walked line at most 30 %.
+    round a corner turned 37-100 % of it standing, one chasing a walked line at most 30 %.
     """
 
     min_turn_rad: float = math.radians(35.0)
     pivot_travel_m: float = 0.3
     still_speed_m_s: float = 0.03
-    min_in_place_fraction: float = 0.38
+    min_in_place_fraction: float = 0.33
     on_trail_m: float = 0.15
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
     search_m: float = 1.0
+    # The path ends where the robot stood when recording ended, if the cube passed within this.
+    end_snap_m: float = 0.3
 
     def __post_init__(self) -> None:
         _check_positive(self)

@@ -121,8 +121,35 @@ def fuse_border_path(
     tt = np.asarray(trail_t, dtype=np.float64).reshape(-1)
     tr = np.asarray(track, dtype=np.float64).reshape(-1, 4)
     swings = find_swings(p, tt, tr, cfg)
-    if not swings:
-        return p.copy()
+    fused = _cut_swings(p, swings, cfg) if swings else p.copy()
+    return _end_where_the_robot_stopped(fused, tr, cfg)
+
+
+def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
+    """End the path where the robot stood when the recording ended, if the cube had passed there.
+
+    Either way of teaching ends with the robot on the border's start: led onto it, or following
+    a person who walked on past it. The cube is then still ahead of the robot (held past the last
+    corner, or carried along the first edge again); that tail is not border. It is cut at the
+    trail point nearest the robot's final position within the last ``search_m`` of the path, when
+    that point lies within ``end_snap_m`` of it (the robot's own position may be off the line:
+    a follower that cut the last corner)."""
+    if len(path) < 3 or len(track) == 0:
+        return path
+    end = track[-1, 1:3]
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    tail = np.arange(int(np.searchsorted(s, s[-1] - cfg.search_m)), len(path))
+    d = np.hypot(*(path[tail] - end).T)
+    k = int(tail[int(np.argmin(d))])
+    if float(d.min()) > cfg.end_snap_m:
+        return path
+    out: FloatArray = path[: k + 1].copy()
+    return out
+
+
+def _cut_swings(p: FloatArray, swings: list[Swing], cfg: FusionConfig) -> FloatArray:
+    """The trail ``p`` with each led corner cut out and replaced by the robot's pivot."""
     seg = np.hypot(*np.diff(p, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     out: list[FloatArray] = []
