@@ -117,11 +117,15 @@ class FusionConfig:
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
     search_m: float = 1.0
+    # The trail observed during the turn is cut, less this fraction of the turn at either end.
+    turn_trim: float = 0.05
     # The path ends where the robot stood when recording ended, if the cube passed within this.
     end_snap_m: float = 0.3
 
     def __post_init__(self) -> None:
-        _check_positive(self)
+        _check_positive(self, allow_zero=("turn_trim",))
+        if not 0.0 <= self.turn_trim < 0.5:
+            raise ConfigError(f"FusionConfig.turn_trim: expected a fraction in [0, 0.5), got {self.turn_trim!r}")
         for name in ("min_in_place_fraction", "min_sweep_fraction"):
             v = getattr(self, name)
             if not 0.0 < v <= 1.0:

@@ -80,8 +80,23 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         k = lo + int(np.argmin(np.abs(th[lo : hi + 1] - half)))
         pivot = np.array([x[k], y[k]])
         near = float(point_segment_distances(pivot.reshape(1, 2), trail, closed=False)[0])
-        first = min(n - 1, int(np.searchsorted(trail_t, t[lo])))
-        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t[hi], side="right")) - 1))
+        # The turn itself, less ``turn_trim`` of the heading change at either end: the window
+        # also holds the drive onto the corner and away from it, when the cube was on the edges.
+        cum = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(th[lo : hi + 1])))])
+        t_on = t[lo + int(np.searchsorted(cum, config.turn_trim * cum[-1]))]
+        t_off = t[lo + min(len(cum) - 1, int(np.searchsorted(cum, (1.0 - config.turn_trim) * cum[-1])))]
+        first = min(n - 1, int(np.searchsorted(trail_t, t_on)))
+        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t_off, side="right")) - 1))
+        # The robot finishes turning a little after the cube finished its arc, or before: go on
+        # while the cube still moves round the pivot rather than away from it (leading along
+        # the next edge), within the window.
+        while last + 1 < n and trail_t[last + 1] <= t[hi]:
+            d = trail[last + 1] - trail[last]
+            r = trail[last] - pivot
+            r_len = float(np.hypot(*r))
+            if r_len == 0.0 or float(np.dot(d, r)) / r_len > abs(float(r[0] * d[1] - r[1] * d[0])) / r_len:
+                break
+            last += 1
         # The cube went round the robot: it stayed within reach, and its bearing from the pivot
         # turned with the robot (a person walking on along the next edge leaves it behind).
         rel = trail[first : last + 1] - pivot

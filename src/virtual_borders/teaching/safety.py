@@ -90,14 +90,26 @@ class ObstacleGuard:
             s, prev = s_next, c
         return min(s, horizon)
 
-    def limit(self, pose: Pose2D, command: VelocityCommand, decel: float, horizon: float) -> VelocityCommand:
+    def limit(
+        self,
+        pose: Pose2D,
+        command: VelocityCommand,
+        decel: float,
+        horizon: float,
+        cache: dict[float, float] | None = None,
+    ) -> VelocityCommand:
         """``command`` with its forward speed capped so the robot can brake at ``decel`` (m/s²)
-        before the disc reaches an obstacle; the turn rate is kept."""
+        before the disc reaches an obstacle; the turn rate is kept. ``cache`` (direction -> free
+        distance) lets the wanted and the sent command of one step share one trace."""
         v = command.v
         if v == 0.0 or not self.has_obstacles:
             return command
-        curvature = command.omega / v
-        d = self.free_distance(pose, 1.0 if v > 0 else -1.0, curvature, horizon)
+        direction = 1.0 if v > 0 else -1.0
+        d = cache.get(direction) if cache is not None else None
+        if d is None:
+            d = self.free_distance(pose, direction, command.omega / v, horizon)
+            if cache is not None:
+                cache[direction] = d
         v_safe = math.sqrt(2.0 * decel * d)
         if abs(v) <= v_safe:
             return command

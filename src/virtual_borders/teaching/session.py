@@ -388,8 +388,10 @@ class TeachingSession:
         cfg = self.config.controller
         horizon = cfg.v_max**2 / (2.0 * cfg.accel_v) + 0.1
 
+        traced: dict[float, float] = {}
+
         def limit(cmd: VelocityCommand) -> VelocityCommand:
-            return guard.limit(pose, cmd, cfg.accel_v, horizon)
+            return guard.limit(pose, cmd, cfg.accel_v, horizon, traced)
 
         return limit
 
