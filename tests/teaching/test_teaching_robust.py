@@ -115,7 +115,7 @@ def test_genuine_self_intersection_fails_with_the_crossing_named() -> None:
     eight = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]])  # a bow tie of two 1 m² lobes
     path = np.vstack([np.linspace(a, b, 50) for a, b in zip(eight, np.roll(eight, -1, axis=0))])
     with pytest.raises(TeachingError, match=r"crosses itself at \(1.00, 1.00\)"):
-        extract_polygon(path, 0.0125, 0.25, close_distance_m=0.0, max_loop_m2=0.05)
+        extract_polygon(path, 0.0125, 0.1, close_distance_m=0.0, max_loop_m2=0.05)
 
 
 def test_closing_overlap_is_trimmed_before_judging() -> None:
@@ -138,11 +138,11 @@ def test_small_crossing_loop_is_cut_off() -> None:
 
 
 def test_area_below_the_smallest_teachable_area_fails() -> None:
-    small = square(0.4, 1.0, 1.0)  # 0.16 m², below the default 0.25 m²
-    run = simulate_teaching(small, np.array([1.2, 1.2]), prior=PRIOR, lead=0.6)
+    small = square(0.3, 1.0, 1.0)  # 0.09 m², below the default 0.1 m² (the robot's footprint)
+    run = simulate_teaching(small, np.array([1.15, 1.15]), prior=PRIOR, lead=0.6)
     s = run.session
     assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
-    assert "at least 0.25 m²" in s.outcome.reason
+    assert "at least 0.1 m²" in s.outcome.reason
     assert s.posterior is None
 
 

@@ -153,9 +153,9 @@ class TeachingConfig:
     # Extraction: RDP tolerance and recorder step, in map cells (the paper's 2.5 cm grid -> 1.25 cm).
     simplify_tolerance_cells: float = 0.5
     record_min_step_cells: float = 0.5
-    # Smaller enclosed areas are a failed recording, not a border: the smallest teachable area.
-    # 0.25 m² is about two robot footprints (the TurtleBot 2 is 0.36 m wide); at most 0.5 m².
-    min_area_m2: float = 0.25
+    # Smaller enclosed areas are a failed recording, not a border: the smallest teachable area,
+    # at most 0.5 m². 0.1 m² is the TurtleBot 2's own footprint (a disc 0.36 m wide).
+    min_area_m2: float = 0.1
     # Where the recorded path crosses itself, a loop smaller than this is a wobble (the usual
     # overlap where a loop closes, a curl at a corner) and is cut off; a larger one makes the
     # border genuinely self-intersecting, and the teaching fails.

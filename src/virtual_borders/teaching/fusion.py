@@ -90,8 +90,9 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         # The robot finishes turning a little after the cube finished its arc, or before: go on
         # while the cube still moves round the pivot rather than away from it (leading along
         # the next edge), within the window.
-        while last + 1 < n and trail_t[last + 1] <= t[hi]:
-            d = trail[last + 1] - trail[last]
+        step = 3  # compare over a few trail points: one 1.25 cm step is mostly noise
+        while last + step < n and trail_t[last + step] <= t[hi]:
+            d = trail[last + step] - trail[last]
             r = trail[last] - pivot
             r_len = float(np.hypot(*r))
             if r_len == 0.0 or float(np.dot(d, r)) / r_len > abs(float(r[0] * d[1] - r[1] * d[0])) / r_len:
@@ -154,12 +155,19 @@ def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: Fusio
     end = track[-1, 1:3]
     seg = np.hypot(*np.diff(path, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    tail = np.arange(int(np.searchsorted(s, s[-1] - cfg.search_m)), len(path))
-    d = np.hypot(*(path[tail] - end).T)
-    k = int(tail[int(np.argmin(d))])
-    if float(d.min()) > cfg.end_snap_m:
+    first = max(0, int(np.searchsorted(s, s[-1] - cfg.search_m)) - 1)
+    # The nearest point on the tail's segments (a cut corner's pivot-to-trail segment may pass
+    # right by the robot with no trail point near it).
+    a, b = path[first:-1], path[first + 1 :]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    f = np.clip(np.einsum("ij,ij->i", end - a, ab) / den, 0.0, 1.0)
+    near = a + f[:, None] * ab
+    d = np.hypot(*(near - end).T)
+    k = int(np.argmin(d))
+    if float(d[k]) > cfg.end_snap_m:
         return path
-    out: FloatArray = path[: k + 1].copy()
+    out: FloatArray = np.vstack([path[: first + k + 1], near[k].reshape(1, 2)])
     return out
 
 
