@@ -20,8 +20,10 @@ cuts inside the corner, away from the trail.
 
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
-pivot, to the first trail point after the turn. The held cube past the corner and the arc round
-the robot, the lobe, fall into the cut.
+pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
+past the corner and the arc round the robot, the lobe, fall into the cut. The path's tail, where
+the cube was still ahead of the robot when the recording ended, is cut where the path passes
+nearest to the robot's final position.
 
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
