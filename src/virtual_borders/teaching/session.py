@@ -6,8 +6,14 @@ clock, does no I/O, and the same inputs give the same outputs, on a robot or in 
 Per step: the interface turns the observation into events and a target; the events (injected
 ones first) go through the state machine's table; the target is remembered in the map frame
 (so the robot can keep heading for it briefly when it is lost, and so the keep-off point is
-known); in RECORD the pose is recorded; the controller makes the command; in KEEP_OFF a robot
-that stood still for ``done_after_still_s`` finishes the teaching.
+known); in RECORD the pose is recorded; the controller makes the command, capped by the obstacle
+guard of the prior; in KEEP_OFF a robot that stood still for ``done_after_still_s`` ends the
+keep-off indication: the border is made, its side checked (a doubtful side ends FAILED, map
+unchanged), and in BACK_OFF the robot leaves the border before it is merged (DONE).
+
+A pose that jumps faster than a TurtleBot can move pauses the teaching (nothing recorded, the
+robot stands) and ends it FAILED unless it comes back within ``jump_grace_s``. See
+docs/teaching.md.
 
 After an outcome the session is IDLE and keeps ``outcome``, ``border`` and ``posterior`` until the
 next teaching begins (green or blue). That next teaching starts from the last posterior when the
