@@ -16,6 +16,7 @@ that lock, so they must only queue what they get.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,11 +32,11 @@ from ..errors import ConfigError, RegistryError, TeachingError, VirtualBordersEr
 from ..io.workspace import Workspace
 from ..teaching.config import TeachingConfig
 from ..teaching.controller import STOP, VelocityCommand
-from ..teaching.events import Event, EventKind, Outcome, OutcomeKind, TeachingState
+from ..teaching.events import ACTIVE_STATES, Event, EventKind, Outcome, OutcomeKind, TeachingState
 from ..teaching.session import TeachingSession
 
 # The states in which a teaching is under way (the robot may move; undo must wait).
-ACTIVE = frozenset({TeachingState.START, TeachingState.RECORD, TeachingState.KEEP_OFF})
+ACTIVE = ACTIVE_STATES
 # While recording, subscribers get the path being drawn this often (s of the frames' time).
 PATH_REFRESH_S = 0.2
 # A frame older than the last one by more than this is a jump of the clock, not jitter (s).
@@ -120,8 +121,16 @@ def marker_interface_factory(marker: Any = None) -> InterfaceFactory:
 class TeachingService:
     """Live teaching: see the module docstring."""
 
-    def __init__(self, config: ServiceConfig, interface_factory: InterfaceFactory | None = None) -> None:
+    def __init__(
+        self,
+        config: ServiceConfig,
+        interface_factory: InterfaceFactory | None = None,
+        wall_clock: Callable[[], float] = time.time,
+    ) -> None:
+        """``wall_clock``: seconds since the epoch, for the registry's ``created`` stamps (the
+        frames' own time may be simulated or ROS time, which says nothing about the date)."""
         self.config = config
+        self._wall_clock = wall_clock
         self._factory = interface_factory or marker_interface_factory()
         self.intrinsics: CameraIntrinsics | None = None
         self.mount: CameraMount | None = config.mount
@@ -331,7 +340,7 @@ class TeachingService:
         ws = self.workspace
         assert ws is not None and self.session is not None
         try:
-            ws.add(border)
+            ws.add(border.replace(created=float(self._wall_clock())))
         finally:
             self.session.reset(self._posterior_for_session())
         return self._auto_save()

@@ -68,6 +68,10 @@ class MarkerConfig:
     cube_size_m: float = 0.10
     corner_refinement: CornerRefinement = CornerRefinement.SUBPIX
     roi_tracking: bool = True
+    # A face counts as shown only when its normal lies within this angle of the camera's line of
+    # sight to it. 50° keeps a side face turned by a careless hand and rejects the top face of a
+    # cube on the floor seen from the robot's camera (about 60-70° at 0.5-1.5 m) or carried.
+    max_face_angle_deg: float = 50.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.corner_refinement, CornerRefinement):
@@ -93,6 +97,9 @@ class MarkerConfig:
         n = self.debounce_frames
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ConfigError(f"marker debounce_frames: expected an integer >= 1, got {self.debounce_frames!r}")
+        a = self.max_face_angle_deg
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not 0 < a < 90:
+            raise ConfigError(f"marker max_face_angle_deg: expected a number in (0, 90), got {a!r}")
 
     @property
     def ids(self) -> tuple[int, int, int]:
