@@ -34,7 +34,10 @@ DT = 0.1
 
 
 def params(**overrides: Any) -> TeachParams:
-    values = {"done_after_still": 1.0, **overrides}
+    # The scripted robot below is moved by hand, faster than any real one and without obeying
+    # the commands: the pose-jump guard and the back-off would (rightly) refuse it.
+    values = {"done_after_still": 1.0, "max_pose_speed": 100.0, "max_pose_turn_rate": 100.0,
+              "back_off": False, **overrides}
     return teach_params(lambda name, default: values.get(name, default))
 
 
@@ -105,7 +108,8 @@ def test_default_parameters() -> None:
     assert (p.map_frame, p.base_frame, p.stale_timeout) == ("map", "base_link", 0.4)
     assert p.prior_map_yaml is None and p.output_yaml is None and p.camera_frame == ""
     assert p.teaching.keep_off_method is KeepOffMethod.EXACT
-    assert p.teaching.border_source is BorderSource.ROBOT_PATH
+    assert p.teaching.border_source is BorderSource.FUSED
+    assert p.teaching.back_off and p.teaching.max_speed_m_s == 1.0
     assert p.teaching.done_after_still_s == 10.0
     assert p.mount == CameraMount()
 

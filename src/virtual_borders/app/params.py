@@ -118,6 +118,17 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
           "marker", unit="m"),
         P("max_linear_speed", ctrl.v_max, float, "follow speed limit", positive=True, unit="m/s"),
         P("max_angular_speed", ctrl.omega_max, float, "turn rate limit", positive=True, unit="rad/s"),
+        P("robot_radius", ctrl.robot_radius_m, float, "robot disc radius: following never drives it "
+          "into a mapped obstacle", positive=True, unit="m"),
+        P("side_margin", teach.side_margin_m, float, "a keep-off point closer than this to the border "
+          "fails the teaching (the side would be uncertain)", positive=True, unit="m"),
+        P("max_pose_speed", teach.max_speed_m_s, float, "a pose that moves faster than this is a "
+          "localization jump: recording pauses, and the teaching fails unless it comes back",
+          positive=True, unit="m/s"),
+        P("max_pose_turn_rate", teach.max_turn_rate_rad_s, float, "the same for turning",
+          positive=True, unit="rad/s"),
+        P("back_off", teach.back_off, bool, "after a teaching, back off the new border to its free side "
+          "before it is merged"),
     )
 
 
@@ -209,6 +220,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
             stop_distance_m=v["stop_distance"],
             v_max=v["max_linear_speed"],
             omega_max=v["max_angular_speed"],
+            robot_radius_m=v["robot_radius"],
         )
         teaching = dataclasses.replace(
             defaults,
@@ -217,6 +229,10 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
             done_after_still_s=v["done_after_still"],
             target_lost_timeout_s=v["target_lost_timeout"],
             controller=controller,
+            side_margin_m=v["side_margin"],
+            max_speed_m_s=v["max_pose_speed"],
+            max_turn_rate_rad_s=v["max_pose_turn_rate"],
+            back_off=v["back_off"],
         )
     except (ValueError, TypeError) as exc:  # a config's own validation that is not a ConfigError
         raise ConfigError(f"teaching parameters: {exc}") from None
