@@ -21,6 +21,7 @@ from virtual_borders.sim.teacher import (
     TeacherPhase,
     TeacherStyle,
     ViewCone,
+    make_teacher,
 )
 
 CUBE = cube_model_from_layout(cube_face_markers())
@@ -55,7 +56,7 @@ def _follow(
 
 @pytest.mark.parametrize("side", [KeepOffSide.INSIDE, KeepOffSide.OUTSIDE])
 def test_teacher_walks_the_phases_and_shows_the_side(side: KeepOffSide) -> None:
-    teacher = Teacher(TeacherConfig(), SQUARE, side, CUBE, IDS, VIEW, np.random.default_rng(1))
+    teacher = make_teacher(TeacherConfig(), SQUARE, side, CUBE, IDS, VIEW, np.random.default_rng(1))
     log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 90.0)
     # The phases in order (FINISH may end at once when the cube already lies on the right side).
     assert [what.split(":")[0] for _, what in teacher.log] == ["record", "finish", "hold"]
@@ -74,7 +75,7 @@ def test_teacher_walks_the_phases_and_shows_the_side(side: KeepOffSide) -> None:
 
 
 def test_cube_stays_in_view_and_faces_the_robot() -> None:
-    teacher = Teacher(TeacherConfig(), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(2))
+    teacher = make_teacher(TeacherConfig(), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(2))
     for _, pose, shown in _follow(teacher, Pose2D(1.0, 1.5, -0.5), 60.0):
         cube = shown.cube
         assert cube is not None
@@ -98,7 +99,7 @@ def test_cube_stays_in_view_and_faces_the_robot() -> None:
 
 def test_hidden_cube_and_cancel() -> None:
     cfg = TeacherConfig(hide_at_s=5.0, hide_for_s=2.0)
-    teacher = Teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(3), cancel_at_s=20.0)
+    teacher = make_teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(3), cancel_at_s=20.0)
     log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 25.0)
     hidden = [t for t, _, s in log if s.cube is None]
     assert hidden and min(hidden) >= 5.0 - 1e-9 and max(hidden) < 7.0
@@ -128,7 +129,7 @@ L_SHAPE = np.array([[1.5, 0.8], [3.5, 0.8], [3.5, 1.6], [2.5, 1.6], [2.5, 2.6], 
 
 def _walk(border: np.ndarray, seed: int, side: KeepOffSide = KeepOffSide.INSIDE, **kw: object) -> Teacher:
     cfg = TeacherConfig(style=TeacherStyle.WALK, **kw)  # type: ignore[arg-type]
-    return Teacher(cfg, border, side, CUBE, IDS, VIEW, np.random.default_rng(seed))
+    return make_teacher(cfg, border, side, CUBE, IDS, VIEW, np.random.default_rng(seed))
 
 
 @pytest.mark.parametrize("border", [SQUARE, L_SHAPE], ids=["square", "L"])
@@ -150,7 +151,7 @@ def test_walk_teacher_walks_the_line_and_finishes(border: np.ndarray) -> None:
     # The follower cuts the corners: the walker's robot passes inside them, unlike the guide's.
     path = np.array([[pose.x, pose.y] for _, pose, _ in log])
     assert float(np.hypot(*(path - border[1]).T).min()) > 0.1
-    guide = Teacher(TeacherConfig(), border, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(4))
+    guide = make_teacher(TeacherConfig(), border, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(4))
     glog = _follow(guide, Pose2D(border[0, 0] - 1.0, border[0, 1], 0.0), 150.0)
     gpath = np.array([[pose.x, pose.y] for _, pose, _ in glog])
     assert float(np.hypot(*(gpath - border[1]).T).min()) < 0.1
@@ -159,16 +160,25 @@ def test_walk_teacher_walks_the_line_and_finishes(border: np.ndarray) -> None:
 def test_walk_teacher_waits_for_a_robot_that_stands_still() -> None:
     teacher = _walk(SQUARE, 5)
     # Let the follower be led to the start and begin recording, then freeze it.
-    log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 20.0)
+    log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 12.0)
     assert log[-1][2].phase is TeacherPhase.RECORD
     pose = log[-1][1]
+    s_frozen = teacher._s_cube
+    assert s_frozen is not None
     cubes = []
     for k in range(300):
-        shown = teacher.update(20.0 + k / 15, pose)
+        shown = teacher.update(12.0 + k / 15, pose)
         assert shown.cube is not None
         cubes.append(math.hypot(shown.cube.x - pose.x, shown.cube.y - pose.y))
     assert teacher.phase is TeacherPhase.RECORD
-    assert max(cubes) < teacher.config.lead_m + 0.06
+    # The person waits within the lead distance; once the robot has stood still for
+    # stall_wait_s, walks on a little (no deadlock) but never runs away from it.
+    wait = round(teacher.config.stall_wait_s * 15) - 16
+    assert max(cubes[:wait]) < teacher.config.lead_m + 0.06
+    assert max(cubes) > teacher.config.lead_m + 0.1
+    assert max(cubes) < teacher.config.lead_m + 0.5 + 0.06
+    # 0.5 m along the border after the stall, then the person waits again.
+    assert teacher._s_cube is not None and teacher._s_cube < s_frozen + 0.5 + 0.3
 
 
 def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:
@@ -182,7 +192,7 @@ def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:
 
     cfg = TeacherConfig(style=TeacherStyle.WALK)
     for blocked, expect_inside in ((None, True), (free_at, False)):
-        teacher = Teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(6), free_at=blocked)
+        teacher = make_teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(6), free_at=blocked)
         log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 60.0)
         cubes = [s.cube for _, _, s in log if s.cube is not None]
         assert any(deep_inside(c.x, c.y) for c in cubes) is expect_inside
@@ -194,7 +204,7 @@ def test_first_placement_is_on_free_floor() -> None:
         return bool(p[0] < 1.5)
 
     for style in TeacherStyle:
-        teacher = Teacher(TeacherConfig(style=style), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+        teacher = make_teacher(TeacherConfig(style=style), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
                           np.random.default_rng(7), free_at=free_at)
         shown = teacher.update(0.0, Pose2D(1.0, 1.5, 0.0))
         assert shown.cube is not None and shown.cube.x < 1.5 - 0.04

@@ -37,7 +37,7 @@ from .camera import CameraRenderer, CubePose, build_floor_texture, cube_model_fr
 from .noise import Localizer, Odometry
 from .robot import DiffDriveRobot
 from .scenario import Scenario, marker_config
-from .teacher import Colour, Teacher, TeacherPhase, ViewCone
+from .teacher import Colour, TeacherPhase, ViewCone, make_teacher
 from .world import CollisionChecker, World, lab_world, map_world
 
 # Tolerance when comparing tick times with the camera and localizer schedules (s).
@@ -170,7 +170,7 @@ class SteppedSimulation:
         def free_at(p: FloatArray) -> bool:
             return bool(prior.values_at(p.reshape(1, 2), outside=100)[0] == 0)
 
-        self.teacher = Teacher(
+        self.teacher = make_teacher(
             sc.teacher,
             sc.border,
             sc.keep_off,

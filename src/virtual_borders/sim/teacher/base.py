@@ -1,6 +1,9 @@
-"""The simulated person: carries the marker cube along the border and shows its colours.
+"""The simulated person's common part: phases, colours, the lead to the start, the keep-off
+side, the view cone, and how the cube is held. Each style (``TeacherStyle``) is one subclass
+that walks the RECORD phase its own way (``walk.WalkTeacher``, ``guide.GuideTeacher``,
+``novice.NoviceTeacher``); ``make_teacher`` picks it from the config.
 
-Two styles (``TeacherStyle``):
+The styles:
 
 * WALK: the natural way a person teaches with the cube: walk along the border line at walking
   pace with the cube on the line, waiting while the robot lags (the robot more than ``lead_m``
@@ -9,6 +12,9 @@ Two styles (``TeacherStyle``):
   paper's "human-robot interaction" error); the marker trail follows the person's border. To
   close the loop the person walks on past the start until the robot stands at the start.
 * GUIDE: a person who leads a follower round every corner, described next.
+* NOVICE: an unpractised person walking the border like WALK, with a varying pace, pauses, a
+  carried cube whose height varies, the cube hidden by legs or furniture now and then, and
+  corners overshot and come back to (``NoviceConfig``).
 
 The robot follows the cube and stops ``stop_distance`` short of it, so a person who simply
 walked the border would see the robot cut every corner by a good part of that distance. The
@@ -46,15 +52,16 @@ leaves the robot's view). All randomness comes from the generator passed in.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
 
-from ..core.border import KeepOffSide, interior_point
-from ..core.geometry import (
+from ...core.border import KeepOffSide, interior_point
+from ...core.geometry import (
     FloatArray,
     Pose2D,
     distinct_vertices,
@@ -65,16 +72,12 @@ from ..core.geometry import (
     signed_area,
     wrap_angle,
 )
-from ..errors import ConfigError
-from .camera import CubeModel, CubePose, SimCameraConfig
+from ...errors import ConfigError
+from ...interfaces.cube import FaceColour
+from ..camera import CubeModel, CubePose, SimCameraConfig
 
-
-class Colour(Enum):
-    """The cube's three colours (the paper's marker meanings)."""
-
-    GREEN = "green"
-    BLUE = "blue"
-    RED = "red"
+# The cube's colours: one vocabulary, the interface's (``interfaces.cube.FaceColour``).
+Colour = FaceColour
 
 
 class TeacherStyle(Enum):
@@ -82,6 +85,7 @@ class TeacherStyle(Enum):
 
     WALK = "walk"
     GUIDE = "guide"
+    NOVICE = "novice"
 
 
 class TeacherPhase(Enum):
@@ -105,13 +109,66 @@ class _Manoeuvre(Enum):
 
 
 @dataclass(frozen=True)
+class NoviceConfig:
+    """The unpractised person (``TeacherStyle.NOVICE``). Speeds m/s, times s, lengths m.
+
+    Pace: a new pace drawn uniformly in ``speed_min_m_s``..``speed_max_m_s`` after exponentially
+    distributed intervals of mean ``speed_change_s``, approached within about a second. Pauses:
+    the person stops after intervals of mean ``pause_every_s`` for ``pause_min_s``..``pause_max_s``.
+    Height: the carried cube's centre wanders (time constant ``height_tau_s``) between the floor
+    and ``height_max_m``, never above what the camera sees at that distance (the top image row)
+    less ``height_margin_m``. Hiding: after intervals of mean ``hide_every_s`` the cube is hidden
+    (legs, furniture) for ``hide_min_s``..``hide_max_s`` while the person walks on. Overshoot: at
+    a sharp corner, with probability ``overshoot_probability``, the person walks
+    ``overshoot_min_m``..``overshoot_max_m`` on past it, then comes back to it."""
+
+    speed_min_m_s: float = 0.1
+    speed_max_m_s: float = 0.5
+    speed_change_s: float = 4.0
+    pause_every_s: float = 20.0
+    pause_min_s: float = 0.5
+    pause_max_s: float = 3.0
+    height_max_m: float = 0.4
+    height_tau_s: float = 4.0
+    height_margin_m: float = 0.02
+    hide_every_s: float = 25.0
+    hide_min_s: float = 0.5
+    hide_max_s: float = 2.0
+    overshoot_probability: float = 0.5
+    overshoot_min_m: float = 0.15
+    overshoot_max_m: float = 0.4
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"teacher.novice.{f.name}: expected a finite number >= 0, got {v!r}")
+        for lo, hi in (("speed_min_m_s", "speed_max_m_s"), ("pause_min_s", "pause_max_s"),
+                       ("hide_min_s", "hide_max_s"), ("overshoot_min_m", "overshoot_max_m")):
+            if getattr(self, lo) > getattr(self, hi):
+                raise ConfigError(f"teacher.novice.{lo}: expected <= {hi} = {getattr(self, hi)}, "
+                                  f"got {getattr(self, lo)}")
+        if self.speed_min_m_s <= 0:
+            raise ConfigError(f"teacher.novice.speed_min_m_s: expected a number > 0, got {self.speed_min_m_s}")
+        if self.overshoot_probability > 1:
+            raise ConfigError(
+                f"teacher.novice.overshoot_probability: expected 0..1, got {self.overshoot_probability}"
+            )
+        for name in ("speed_change_s", "pause_every_s", "hide_every_s", "height_tau_s"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"teacher.novice.{name}: expected a number > 0, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
 class TeacherConfig:
     """The simulated person. Lengths in metres, times in seconds, angles in degrees.
     ``style``: how the border is walked (``TeacherStyle``; GUIDE by default, the evaluation's
-    protocol uses WALK). ``speed_m_s``: the walking pace. ``corner_hold_m`` None: 1 cm more than
-    the robot's stop distance, so the robot comes to rest just past the corner and reaches it
-    (within ``corner_reach_m``) without creeping; WALK walks this far past the start to close
-    the loop."""
+    protocol uses WALK). ``speed_m_s``: the walking pace (NOVICE: ``novice``'s range instead).
+    ``corner_hold_m`` None: 1 cm more than the robot's stop distance, so the robot comes to rest
+    just past the corner and reaches it (within ``corner_reach_m``) without creeping; WALK walks
+    this far past the start to close the loop. ``stall_wait_s``: how long the person waits for a
+    robot that stands still (it slows or waits near an obstacle, or stops short of a corner)
+    before walking on anyway, so neither waits for the other for good. ``novice``: the NOVICE style's settings."""
 
     style: TeacherStyle = TeacherStyle.GUIDE
     speed_m_s: float = 0.2
@@ -130,10 +187,13 @@ class TeacherConfig:
     max_range_m: float = 2.2
     hide_at_s: float | None = None
     hide_for_s: float = 0.0
+    stall_wait_s: float = 4.0
+    novice: NoviceConfig = field(default_factory=NoviceConfig)
 
     def __post_init__(self) -> None:
         if not isinstance(self.style, TeacherStyle):
-            raise ConfigError(f"teacher.style: expected one of walk, guide, got {self.style!r}")
+            allowed = ", ".join(s.value for s in TeacherStyle)
+            raise ConfigError(f"teacher.style: expected one of {allowed}, got {self.style!r}")
         positive = (
             "speed_m_s",
             "lead_m",
@@ -142,6 +202,7 @@ class TeacherConfig:
             "face_angle_tau_s",
             "keep_off_offset_m",
             "max_range_m",
+            "stall_wait_s",
         )
         for name in positive:
             v = getattr(self, name)
@@ -170,12 +231,16 @@ class TeacherConfig:
 class ViewCone:
     """Where on the floor the robot's camera sees the whole cube, in base_link: within
     ``half_angle_rad`` of the axis ``axis_rad`` and ``min_range_m``..``max_range_m`` from the base
-    centre."""
+    centre. The top image row's ray leaves the camera (``camera_x_m`` ahead of the base centre,
+    ``camera_z_m`` up) falling ``top_slope`` metres per metre: a carried cube must stay below it."""
 
     axis_rad: float
     half_angle_rad: float
     min_range_m: float
     max_range_m: float
+    camera_x_m: float = 0.0
+    camera_z_m: float = 0.45
+    top_slope: float = 0.15
 
     @classmethod
     def from_camera(
@@ -188,7 +253,20 @@ class ViewCone:
         near = camera.mount_x_m + (camera.mount_z_m / math.tan(depression) if depression > 0 else 0.0)
         # The cube's near bottom edge must be in view, with a little room to spare.
         min_range = near + 0.5 * cube_size_m + 0.08
-        return cls(math.radians(camera.yaw_deg), max(0.05, half), min_range, max(max_range_m, min_range + 0.2))
+        top = math.radians(camera.pitch_deg) - math.atan2(k.cy, k.fy)
+        return cls(
+            math.radians(camera.yaw_deg),
+            max(0.05, half),
+            min_range,
+            max(max_range_m, min_range + 0.2),
+            camera_x_m=camera.mount_x_m,
+            camera_z_m=camera.mount_z_m,
+            top_slope=math.tan(top),
+        )
+
+    def top_height(self, range_m: float) -> float:
+        """The height (m) of the top image row's ray ``range_m`` from the base centre."""
+        return self.camera_z_m - max(0.0, range_m - self.camera_x_m) * self.top_slope
 
     def clamp(self, robot: Pose2D, point: FloatArray) -> FloatArray:
         """The point of the cone nearest (in bearing, then range) to ``point`` (2,) map frame."""
@@ -282,12 +360,25 @@ class BorderPath:
 
 
 class Teacher:
-    """The simulated person (see the module docstring). Call ``update`` once per camera frame.
+    """The simulated person (see the module docstring), the part every style shares. Call
+    ``update`` once per camera frame. A style implements ``_record`` (where the cube goes while
+    recording) and may override ``_pace``, ``_hidden`` and ``_height``.
 
     ``robot_stop_m``: the distance at which the robot's controller stops short of the target
     (the teacher knows how close the robot comes); ``free_at(point)``: whether the cube may be
     put at a map point (None: anywhere).
     """
+
+    style: TeacherStyle
+    # Whether every cube position is pulled back onto free floor (a person stands on the floor);
+    # GUIDE's holds past a corner stay where they are (pulled back, the robot never reaches it).
+    holds_on_free_floor = True
+    # Whether a swing round a corner walks at the person's pace regardless of where the cube is
+    # (WALK); GUIDE advances the swing only once the cube has caught up with it.
+    swings_at_pace = True
+    # Whether the person walks on while the cube is hidden (by the legs; NOVICE) or stands still
+    # (``hide_at_s``: the person has left the robot's view).
+    walks_while_hidden = False
 
     def __init__(
         self,
@@ -389,15 +480,16 @@ class Teacher:
         cfg = self.config
         dt = 0.0 if self._t is None else max(0.0, t - self._t)
         self._t = t
+        self._update_style(t, dt)
         if self._pos is None:
             first = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
             self._pos = self._on_free_floor(robot, first)
         self._note_stillness(t, robot)
-        hidden = cfg.hide_at_s is not None and cfg.hide_at_s <= t < cfg.hide_at_s + cfg.hide_for_s
+        hidden = self._hidden(t, dt)
         if self.cancel_at_s is not None and t >= self.cancel_at_s and self.phase is not TeacherPhase.CANCELLED:
             self._set_phase(t, TeacherPhase.CANCELLED)
             self._pending = None
-        if not hidden:
+        if not hidden or self.walks_while_hidden:
             self._advance(t, dt, robot)
         # A cube put down on the floor (keep-off side shown, or cancelled) lies still.
         if self.phase not in (TeacherPhase.HOLD, TeacherPhase.CANCELLED):
@@ -407,6 +499,26 @@ class Teacher:
         return TeacherOutput(self._cube_pose(robot), self.colour, self.phase)
 
     # ------------------------------------------------------------------ behaviour
+
+    def _update_style(self, t: float, dt: float) -> None:
+        """Advance a style's own state (pace, hiding …) once per update; nothing by default."""
+
+    def _hidden(self, t: float, dt: float) -> bool:
+        """Whether the cube is out of the scene at ``t`` (``hide_at_s`` for ``hide_for_s``)."""
+        cfg = self.config
+        return cfg.hide_at_s is not None and cfg.hide_at_s <= t < cfg.hide_at_s + cfg.hide_for_s
+
+    def _pace(self) -> float:
+        """The walking pace now (m/s)."""
+        return float(self.config.speed_m_s)
+
+    def _height(self, robot: Pose2D, pos: FloatArray) -> float:
+        """The cube centre's height (m) at ``pos``: on the floor."""
+        return 0.5 * self.cube.size_m
+
+    def _record(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
+        """Where the cube goes while recording (blue); each style walks it its own way."""
+        raise NotImplementedError
 
     def _set_phase(self, t: float, phase: TeacherPhase) -> None:
         self.phase = phase
@@ -431,11 +543,18 @@ class Teacher:
         """The robot stands on ``point``: within ``corner_reach_m``, or stopped close by (it may
         stop a little short when the cube cannot be held nearer)."""
         d = float(np.hypot(*(robot.xy - point)))
-        return d <= self.config.corner_reach_m or (self._robot_still(t) and d <= 0.25)
+        if d <= self.config.corner_reach_m or (self._robot_still(t) and d <= 0.25):
+            return True
+        # A robot that stopped short and stays there (an obstacle, or a corner it cannot turn
+        # into) is not waited for for good: the person carries on from where it stands.
+        return self._robot_stalled(t)
+
+    def _robot_stalled(self, t: float) -> bool:
+        """The robot has stood still for ``stall_wait_s``: the person stops waiting for it."""
+        return t - self._still_since >= self.config.stall_wait_s
 
     def _advance(self, t: float, dt: float, robot: Pose2D) -> None:
         assert self._pos is not None
-        cfg = self.config
         if self._pending is not None and t >= self._pending[0]:
             self._set_phase(t, self._pending[1])
             self._pending = None
@@ -444,8 +563,6 @@ class Teacher:
                 self._keep_off_point = self._choose_keep_off_point(robot.xy)
         if self.phase is TeacherPhase.LEAD:
             desired = self._lead(t, dt, robot)
-        elif self.phase is TeacherPhase.RECORD and self.config.style is TeacherStyle.WALK:
-            desired = self._record_walk(t, dt, robot)
         elif self.phase is TeacherPhase.RECORD:
             desired = self._record(t, dt, robot)
         elif self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD):
@@ -454,9 +571,7 @@ class Teacher:
         else:
             desired = self._pos
         target = self.view.clamp(robot, desired)
-        if cfg.style is TeacherStyle.WALK:
-            # Not GUIDE's holds: pulled back from a wall towards the robot, a hold would stop it
-            # short of its corner for good (WALK's swing at the start walks on regardless).
+        if self.holds_on_free_floor:
             target = self._on_free_floor(robot, target)
         self._walk_to(target, dt)
         point = self._keep_off_point
@@ -467,7 +582,7 @@ class Teacher:
         assert self._pos is not None
         step = target - self._pos
         dist = float(np.hypot(*step))
-        reach = self.config.speed_m_s * dt
+        reach = self._pace() * dt
         self._pos = target.copy() if dist <= reach else self._pos + step * (reach / dist)
 
     def _lead(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
@@ -494,68 +609,6 @@ class Teacher:
                 min_turn_deg=_START_ALIGN_DEG,
             )
         return desired
-
-    def _record(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
-        """Blue: ahead of the robot along the border, holding and swinging at corners."""
-        cfg = self.config
-        path = self.path
-        here = robot.xy
-        s, _ = path.project(here, self._s_robot - 0.2, self._s_robot + cfg.lead_m + 0.5)
-        self._s_robot = max(self._s_robot, s)
-        if self._manoeuvre is _Manoeuvre.WAIT:
-            return self._pos if self._pos is not None else here
-        if self._manoeuvre is _Manoeuvre.SWING:
-            return self._swing_step(dt, on_done=self._next_corner)
-        corner = path.corners[self._corner]
-        s_goal = self._s_robot + cfg.lead_m
-        if s_goal <= corner.s or not corner.sharp:
-            # Out on the tangent of a point a little ahead, not on the border itself: a follower
-            # chasing a point on a curve cuts inside it by about lead²/2R, one chasing along the
-            # tangent keeps to the curve.
-            a = min(_TANGENT_ANCHOR_M, cfg.lead_m)
-            desired = path.at(self._s_robot + a) + (cfg.lead_m - a) * path.tangent_at(self._s_robot + a)
-        else:
-            desired = corner.point + min(s_goal - corner.s, self.hold_m) * corner.e_in
-        # Progress guards against taking the end of the loop (the first vertex) for reached at
-        # the start, or a corner for reached from across a narrow part of the polygon.
-        near = self._s_robot >= corner.s - 3.5 * cfg.corner_reach_m
-        if not corner.sharp:
-            # The loop closes on a smooth stretch: red once the robot is round, without a stop.
-            if self._s_robot >= corner.s - cfg.corner_reach_m:
-                self._begin_wait(t, TeacherPhase.FINISH)
-        elif near and (not corner.final or self._s_robot > 0.5 * path.length) and self._reached(t, robot, corner.point):
-            if corner.final:
-                self._begin_wait(t, TeacherPhase.FINISH)
-            else:
-                self._start_swing(robot, corner.e_in, corner.e_out, on_straight=self._next_corner)
-        return desired
-
-    def _record_walk(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
-        """Blue, WALK: along the border line at walking pace, waiting while the robot lags; once
-        round, on past the start until the robot (stopping short of the cube) stands on it."""
-        cfg = self.config
-        path = self.path
-        assert self._pos is not None
-        s_r, _ = path.project(robot.xy, self._s_robot - 0.2, self._s_robot + cfg.lead_m + 0.5)
-        self._s_robot = max(self._s_robot, s_r)
-        if self._s_cube is None:
-            # The lead left the cube on the first edge a little ahead of the robot.
-            self._s_cube, _ = path.project(self._pos, 0.0, min(path.length, 2.0 * cfg.lead_m + 1.0))
-        if self._manoeuvre is _Manoeuvre.WAIT:
-            return self._pos
-        end = path.length + self.hold_m
-        if self._s_cube < end:
-            nxt = min(end, self._s_cube + cfg.speed_m_s * dt)
-            p = path.at(nxt)
-            # The person waits on the robot by how far away it is, not by its progress along the
-            # border: a follower that cuts a corner is never "level" with the person on the line.
-            if float(np.hypot(*(p - robot.xy))) <= cfg.lead_m and self._in_view(robot, p):
-                self._s_cube = nxt
-        else:
-            gap = float(np.hypot(*(self._pos - robot.xy)))
-            if self._robot_still(t) or gap <= self._robot_stop_m + 0.03:
-                self._begin_wait(t, TeacherPhase.FINISH)
-        return path.at(self._s_cube)
 
     def _in_view(self, robot: Pose2D, point: FloatArray) -> bool:
         """Whether the camera sees the cube at ``point`` (2,) without the person stepping aside."""
@@ -607,9 +660,8 @@ class Teacher:
         # The angle advances only once the cube has caught up with it: a walking pace on the arc.
         # WALK walks the arc at its pace whatever: where the arc passes through a wall the cube is
         # held short of it (on free floor) and never catches up.
-        walk = self.config.style is TeacherStyle.WALK
-        if walk or float(np.hypot(*(self._pos - target))) < 0.02:
-            step = self.config.speed_m_s * dt / r
+        if self.swings_at_pace or float(np.hypot(*(self._pos - target))) < 0.02:
+            step = self._pace() * dt / r
             a = a_end if abs(a_end - a) <= step else a + math.copysign(step, a_end - a)
             self._swing = (centre, r, a, a_end)
             target = centre + r * np.array([math.cos(a), math.sin(a)])
@@ -637,7 +689,7 @@ class Teacher:
         c, s = math.cos(yaw), math.sin(yaw)
         rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         rot = rz @ self._orientations[self.colour]
-        return CubePose(float(pos[0]), float(pos[1]), 0.5 * self.cube.size_m, rot)
+        return CubePose(float(pos[0]), float(pos[1]), self._height(robot, pos), rot)
 
     def _choose_keep_off_point(self, robot: FloatArray) -> FloatArray:
         """A point ``keep_off_offset_m`` off the border on the keep-off side, as near the cube as
