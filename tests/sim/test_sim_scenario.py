@@ -113,8 +113,9 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_teacher_style_is_read(tmp_path: Path) -> None:
     s = load_scenario(_write(tmp_path, BASE + "teacher: {style: walk}\n"))
     assert s.teacher.style is TeacherStyle.WALK
+    assert load_scenario(_write(tmp_path, BASE + "teacher: {style: novice}\n")).teacher.style is TeacherStyle.NOVICE
     assert load_scenario(_write(tmp_path, BASE)).teacher.style is TeacherStyle.GUIDE
-    with pytest.raises(ConfigError, match=r"teacher\.style': expected one of walk, guide, got 'run'"):
+    with pytest.raises(ConfigError, match=r"teacher\.style': expected one of walk, guide, novice, got 'run'"):
         load_scenario(_write(tmp_path, BASE + "teacher: {style: run}\n"))
 
 

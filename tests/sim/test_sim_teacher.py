@@ -192,7 +192,8 @@ def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:
 
     cfg = TeacherConfig(style=TeacherStyle.WALK)
     for blocked, expect_inside in ((None, True), (free_at, False)):
-        teacher = make_teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(6), free_at=blocked)
+        teacher = make_teacher(cfg, SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW, np.random.default_rng(6),
+                               free_at=blocked)
         log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 60.0)
         cubes = [s.cube for _, _, s in log if s.cube is not None]
         assert any(deep_inside(c.x, c.y) for c in cubes) is expect_inside

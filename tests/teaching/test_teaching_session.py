@@ -253,6 +253,9 @@ def test_a_third_interface_needs_no_change_elsewhere() -> None:
             events = tuple(Event(self.keys[k], t, f"key {k}") for k in key if k in self.keys)
             return InterfaceOutput(events, Target(np.array([1.0, 0.0]), 1.1))
 
+        def reset(self) -> None:
+            pass
+
     kb = KeyboardInterface()
     assert isinstance(kb, HumanRobotInterface)
     s = TeachingSession(kb, MOUNT, TeachingConfig(done_after_still_s=1.0), prior=PRIOR)

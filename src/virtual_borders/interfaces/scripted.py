@@ -49,6 +49,9 @@ class ScriptedInterface:
         self._live_target: Target | None = None
         self._live_set = False
 
+    def reset(self) -> None:
+        """Nothing carries over between teachings: the script runs on."""
+
     def push(self, event: Event) -> None:
         """Queue an event for the next ``observe`` at or after ``event.t``."""
         self._pending.append(event)

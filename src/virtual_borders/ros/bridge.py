@@ -319,7 +319,7 @@ class SimBridge:
         self._odom_pub.publish(odom)
 
     def _publish_frame(self, frame: CameraFrame, stamp: Any) -> None:
-        image = frame.image if self._encoding is Encoding.MONO8 else as_bgr(frame.image)
+        image = frame.rendered_image if self._encoding is Encoding.MONO8 else as_bgr(frame.rendered_image)
         self._image_pub.publish(fill_image_msg(self._Image(), image, self._encoding, CAMERA_FRAME, stamp))
         self._info_pub.publish(fill_camera_info(self._CameraInfo(), self.sim.intrinsics, CAMERA_FRAME, stamp))
         if frame.phase is not self._phase:
@@ -332,7 +332,7 @@ def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
     from ..sim.scenario import load_scenario
 
     scenario = load_scenario(options.scenario)
-    sim = SteppedSimulation(scenario, seed=options.seed)
+    sim = SteppedSimulation(scenario, seed=options.seed, render=True)
     rospy = import_rospy()
     rospy.init_node(SIM_NODE_NAME, argv=["vborders", *ros_args], disable_rostime=True)
     if rospy.get_param("/use_sim_time", False) is not True:

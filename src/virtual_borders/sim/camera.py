@@ -14,6 +14,9 @@ detection on the result dominates the cost:
   frame would cost more than detecting the markers).
 
 The cube is unseen when it is behind the camera, out of the field of view, or hidden (None).
+Walls and furniture hide it (``Occluder``): the prior's occupied cells are extruded to
+``occlusion_height_m`` and a cube face is not drawn when the line of sight to any of its corners
+passes through them below that height.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from numpy.typing import NDArray
 from ..core.camera import CameraIntrinsics, CameraMount
 from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
+from ..core.metrics import OCCUPIED_THRESHOLD
 from ..errors import ConfigError
 
 if TYPE_CHECKING:
@@ -44,7 +48,8 @@ class SimCameraConfig:
     """The simulated camera: intrinsics (pixels), mount (metres, degrees), frame rate and image
     formation. ``cx``/``cy`` default to the image centre. Mount defaults are ``CameraMount``'s:
     0.45 m above the base centre, pitched 33 deg down, which with the 525 px focal length sees the
-    floor from 0.29 m to 3.0 m ahead."""
+    floor from 0.29 m to 3.0 m ahead. ``occlusion_height_m``: how tall the map's occupied cells
+    stand when they hide the cube (0: nothing hides it)."""
 
     width: int = _DEFAULT_K.width
     height: int = _DEFAULT_K.height
@@ -74,6 +79,7 @@ class SimCameraConfig:
     far_m: float = 6.0
     floor_px_m: float = 0.01
     floor_render_scale: float = 0.5
+    occlusion_height_m: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("width", "height"):
@@ -84,7 +90,8 @@ class SimCameraConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"camera.{name}: expected a finite number > 0, got {v!r}")
-        for name in ("pixel_noise_std", "lighting_gain_std", "lighting_offset_std", "vignetting"):
+        for name in ("pixel_noise_std", "lighting_gain_std", "lighting_offset_std", "vignetting",
+                     "occlusion_height_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ConfigError(f"camera.{name}: expected a finite number >= 0, got {v!r}")
@@ -218,13 +225,50 @@ def build_floor_texture(
         carpet_tex = config.carpet_gray + 0.8 * config.floor_contrast * weave / max(float(weave.std()), 1e-6)
         a = mask.astype(np.float32)
         tex = (1 - a) * tex + a * carpet_tex
-    tex = np.where(cells >= 65, config.obstacle_gray, tex)
+    tex = np.where(cells >= OCCUPIED_THRESHOLD, config.obstacle_gray, tex)
     image = np.clip(np.round(tex), 0, 255).astype(np.uint8)
     return FloorTexture(image=image, map_from_texture=map_from_tex)
 
 
+class Occluder:
+    """The prior's occupied cells as blocks ``height_m`` tall: ``blocked`` tells which lines of
+    sight pass through one of them below its top. Rays are sampled every half cell, all at once
+    (a few thousand cell look-ups per frame)."""
+
+    def __init__(self, prior: OccupancyGrid, height_m: float) -> None:
+        self.prior = prior
+        self.height_m = float(height_m)
+        self._occupied = np.asarray(prior.data) >= OCCUPIED_THRESHOLD
+        self._step = 0.5 * prior.resolution
+
+    def blocked(self, origin: FloatArray, points: FloatArray) -> NDArray[np.bool_]:
+        """For each point (N, 3) map frame: whether the segment from ``origin`` (3,) to it crosses
+        an occupied block. The last half cell before the point is not sampled (the point's own
+        cell, e.g. where the cube stands next to a wall)."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        if self.height_m <= 0 or len(pts) == 0:
+            return np.zeros(len(pts), dtype=bool)
+        o = np.asarray(origin, dtype=np.float64).reshape(3)
+        d = pts - o
+        horiz = np.hypot(d[:, 0], d[:, 1])
+        n = max(2, math.ceil(float(horiz.max()) / self._step) + 1)
+        frac = np.linspace(0.0, 1.0, n)
+        # Stop half a cell short of each point (per point, as a fraction of its own segment).
+        stop = np.clip(1.0 - self._step / np.maximum(horiz, 1e-9), 0.0, 1.0)
+        f = frac[None, :] * stop[:, None]  # (N, n)
+        samples = o[None, None, :] + f[:, :, None] * d[:, None, :]
+        low = samples[:, :, 2] < self.height_m
+        cells = self.prior.cell_from_world(samples[:, :, :2].reshape(-1, 2))
+        inside = self.prior.in_bounds(cells)
+        occ = np.zeros(len(cells), dtype=bool)
+        c = cells[inside]
+        occ[inside] = self._occupied[c[:, 1], c[:, 0]]
+        return np.asarray((occ.reshape(low.shape) & low).any(axis=1), dtype=bool)
+
+
 class CameraRenderer:
-    """Renders mono frames of the floor and the cube from the robot's true pose."""
+    """Renders mono frames of the floor and the cube from the robot's true pose (``occluder``:
+    what hides the cube, None for nothing)."""
 
     def __init__(
         self,
@@ -232,10 +276,12 @@ class CameraRenderer:
         floor: FloorTexture,
         cube: CubeModel,
         rng: np.random.Generator,
+        occluder: Occluder | None = None,
     ) -> None:
         import cv2
 
         self.config = config
+        self.occluder = occluder
         self.intrinsics = config.intrinsics
         self.mount = config.mount
         self._floor = floor
@@ -308,6 +354,38 @@ class CameraRenderer:
         t = self.camera_from_map(robot)
         p: FloatArray = t[:3, :3] @ np.array([cube.x, cube.y, cube.z]) + t[:3, 3]
         return p
+
+    def cube_corners_map(self, cube: CubePose) -> FloatArray:
+        """The corners (F, 4, 3) of every face in the map frame."""
+        out: FloatArray = self._corners @ cube.matrix.T + np.array([cube.x, cube.y, cube.z])
+        return out
+
+    def camera_position(self, robot: Pose2D) -> FloatArray:
+        """The camera's centre (3,) in the map frame."""
+        t = self.camera_from_map(robot)
+        out: FloatArray = -t[:3, :3].T @ t[:3, 3]
+        return out
+
+    def sees_cube(self, robot: Pose2D, cube: CubePose | None, margin_px: float = 2.0) -> bool:
+        """Whether the whole cube is in the image (every corner in front of the camera and
+        ``margin_px`` inside the frame) and not hidden by an obstacle: what an ideal detector
+        would see. Used where no image is rendered (the ``ideal`` interface)."""
+        if cube is None:
+            return False
+        t = self.camera_from_map(robot)
+        corners = self.cube_corners_map(cube).reshape(-1, 3)
+        cam = corners @ t[:3, :3].T + t[:3, 3]
+        if float(cam[:, 2].min()) < 0.05:
+            return False
+        pix = self.intrinsics.project(cam)
+        w, h = self._size
+        if not (np.all(pix >= margin_px) and np.all(pix[:, 0] <= w - 1 - margin_px)
+                and np.all(pix[:, 1] <= h - 1 - margin_px)):
+            return False
+        if self.occluder is None:
+            return True
+        centre = np.array([[cube.x, cube.y, cube.z]])
+        return not bool(self.occluder.blocked(self.camera_position(robot), centre)[0])
 
     def render(self, t: float, robot: Pose2D, cube: CubePose | None) -> U8:
         """A frame (H, W) uint8 at time ``t`` (s) from the robot's true pose; ``cube`` None when the
@@ -403,6 +481,13 @@ class CameraRenderer:
         facing = np.einsum("ij,ij->i", normals, cam_pos - centres) > 0.0
         if not facing.any():
             return
+        if self.occluder is not None:
+            # A face behind a wall or a cupboard (any corner's line of sight blocked) is not drawn.
+            corners_map = self._corners[facing] @ r_cube.T + centre
+            hidden = self.occluder.blocked(cam_pos, corners_map.reshape(-1, 3)).reshape(-1, 4).any(axis=1)
+            facing[np.nonzero(facing)[0][hidden]] = False
+            if not facing.any():
+                return
         # Corners of the faces in view, in the optical frame: (F, 4, 3).
         idx = np.nonzero(facing)[0]
         corners_cam = (self._corners[idx] @ r_cube.T + centre) @ r.T + tr

@@ -47,8 +47,12 @@ from ..core.geometry import Pose2D, wrap_angle
 from ..errors import ConfigError
 
 
-def _check_non_negative(section: str, owner: object, positive: tuple[str, ...] = ()) -> None:
+def _check_non_negative(
+    section: str, owner: object, positive: tuple[str, ...] = (), skip: tuple[str, ...] = ()
+) -> None:
     for name, value in vars(owner).items():
+        if name in skip:
+            continue
         ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
         ok = ok and (value > 0 if name in positive else value >= 0)
         if not ok:
@@ -71,8 +75,40 @@ class OdometryNoise:
 
 
 @dataclass(frozen=True)
+class LocalizationJump:
+    """A fault injected into localization: at trial time ``t_s`` the published map->odom jumps
+    by (``dx_m``, ``dy_m``, ``dtheta_deg``) in the map frame (a relocalization gone wrong, a tf
+    glitch); after ``back_after_s`` seconds it jumps back (None: it stays). What a pose-jump
+    guard in the teaching has to catch."""
+
+    t_s: float
+    dx_m: float = 0.0
+    dy_m: float = 0.0
+    dtheta_deg: float = 0.0
+    back_after_s: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("t_s", "dx_m", "dy_m", "dtheta_deg"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)):
+                raise ConfigError(f"noise.localization.jump.{name}: expected a finite number, got {v!r}")
+        if self.t_s < 0:
+            raise ConfigError(f"noise.localization.jump.t_s: expected a time >= 0, got {self.t_s!r}")
+        b = self.back_after_s
+        if b is not None and (isinstance(b, bool) or not (isinstance(b, (int, float)) and math.isfinite(b) and b > 0)):
+            raise ConfigError(f"noise.localization.jump.back_after_s: expected a number > 0 or null, got {b!r}")
+
+    def offset(self, t: float) -> Pose2D | None:
+        """The map-frame correction applied at trial time ``t`` (s), None when none is."""
+        if t < self.t_s or (self.back_after_s is not None and t >= self.t_s + self.back_after_s):
+            return None
+        return Pose2D(self.dx_m, self.dy_m, math.radians(self.dtheta_deg))
+
+
+@dataclass(frozen=True)
 class LocalizationNoise:
-    """The amcl-like map-frame error model (see the module docstring for the reasoning)."""
+    """The amcl-like map-frame error model (see the module docstring for the reasoning).
+    ``jump``: an optional injected fault (``LocalizationJump``), e.g. ``jump: {t_s: 20, dx_m: 2}``."""
 
     sigma_xy_m: float = 0.03
     sigma_theta_deg: float = 1.5
@@ -81,13 +117,17 @@ class LocalizationNoise:
     rate_hz: float = 5.0
     update_min_d_m: float = 0.02
     update_min_a_deg: float = 2.0
+    jump: LocalizationJump | None = None
 
     def __post_init__(self) -> None:
         _check_non_negative(
             "noise.localization",
             self,
             positive=("correlation_length_m", "correlation_angle_deg", "rate_hz"),
+            skip=("jump",),
         )
+        if self.jump is not None and not isinstance(self.jump, LocalizationJump):
+            raise ConfigError(f"noise.localization.jump: expected a mapping {{t_s, dx_m, ...}}, got {self.jump!r}")
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,7 @@ def write_trial(
     files["result"] = out / "result.json"
     atomic_write_text(files["result"], json.dumps(result.to_json(), indent=1) + "\n")
     if pictures:
-        from ..io.render import save_animation_gif, save_result_png
+        from .pictures import save_animation_gif, save_result_png
 
         files["picture"] = save_result_png(result, out / "result.png")
         if animation:

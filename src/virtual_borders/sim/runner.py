@@ -10,6 +10,10 @@ camera renders the frame from the true pose, and the teaching session steps on t
 (and for at most the base's ``command_timeout_s``). The localizer corrects ``map_from_odom`` at
 its own rate.
 
+The interface is the scenario's (``interface:``), built by name through
+``interfaces.registry``; the runner hands it what the stepper produced for it and learns what it
+saw (for the animation) from its typed output only.
+
 The wall clock (``time.perf_counter``) is read here only, to report how fast the run was; the
 simulation itself runs on simulated time.
 """
@@ -31,6 +35,8 @@ from ..core.grid import OccupancyGrid
 from ..core.metrics import border_deviation, iou, jaccard
 from ..teaching.config import BorderSource, KeepOffMethod
 from ..teaching.events import OutcomeKind, TeachingState
+from ..teaching.hri import HumanRobotInterface, InterfaceOutput
+from .metrics import TrialCause, region_iou
 from .scenario import Scenario
 from .stepper import CameraFrame, SteppedSimulation, load_world
 from .teacher import Colour, TeacherPhase
@@ -42,6 +48,7 @@ __all__ = [
     "ProgressCallback",
     "TimedEvent",
     "Timing",
+    "TrialCause",
     "TrialResult",
     "load_world",
     "run_scenario",
@@ -94,13 +101,14 @@ class Timing:
 
 @dataclass(frozen=True, eq=False)
 class AnimationFrame:
-    """A snapshot for the animation: the camera image at half size, the detections on it (corners
-    (4, 2) in half-size pixels, marker id), the one chosen, the true and estimated poses."""
+    """A snapshot for the animation: the camera image at half size (None for an interface without
+    images), what the interface marked on it (corners (K, 2) in half-size pixels, label), the
+    label of the chosen one, the true and estimated poses."""
 
     t: float
-    image: NDArray[np.uint8]
-    detections: tuple[tuple[int, FloatArray], ...]
-    chosen: int | None
+    image: NDArray[np.uint8] | None
+    detections: tuple[tuple[str, FloatArray], ...]
+    chosen: str | None
     true_pose: Pose2D
     estimated_pose: Pose2D
     cube_xy: FloatArray | None
@@ -118,6 +126,10 @@ class TrialResult:
     figure; ``iou_map`` over all occupied cells. ``border_deviation_m``: (mean, max) distance
     between the learned and the true border, None without a learned border.
     ``teaching_time_s``: from entering RECORD to DONE, as the paper measures it.
+    ``region_iou``: the IoU of the border's own region (``sim.metrics``), scored with the
+    unchanged map when the trial failed; ``cause``: how it ended (only DONE with the right side
+    is a success). ``cube_path`` (N, 4): t, x, y of the true cube (NaN while hidden) and 1.0
+    where the session was recording, at every camera frame, aligned with ``true_path``.
     ``true_path`` (N, 6): t, x, y, theta, v, omega of the true base at every camera frame;
     ``estimated_path`` (N, 4): t, x, y, theta of the estimate the session was given.
     ``variants``: the session's ``border_variants()`` (every border source x keep-off method from
@@ -136,6 +148,8 @@ class TrialResult:
     border_length_m: float
     learned_length_m: float | None
     side_correct: bool | None
+    region_iou: float
+    cause: TrialCause
     sim_time_s: float
     wall_time_s: float
     events: tuple[TimedEvent, ...]
@@ -146,6 +160,7 @@ class TrialResult:
     ground_truth: OccupancyGrid
     true_path: FloatArray
     estimated_path: FloatArray
+    cube_path: FloatArray
     recorded_path: FloatArray
     marker_trail: FloatArray
     keep_off_point: FloatArray | None
@@ -168,15 +183,19 @@ class TrialResult:
         return {
             "scenario": self.scenario.name,
             "success": self.success,
+            "cause": self.cause.value,
+            "failed": self.cause.failed,
             "reason": self.reason,
             "outcome": self.outcome.value if self.outcome else None,
             "jaccard": num(self.jaccard),
             "iou": num(self.iou),
             "iou_map": num(self.iou_map),
+            "region_iou": num(self.region_iou),
             "border_deviation_m": None if dev is None else {"mean": num(dev[0]), "max": num(dev[1])},
             "teaching_time_s": num(self.teaching_time_s, 3),
             "border_length_m": num(self.border_length_m, 4),
             "learned_length_m": num(self.learned_length_m, 4),
+            "interface": self.scenario.interface,
             "keep_off": self.scenario.keep_off.value,
             "learned_keep_off": self.border.side.value if self.border else None,
             "side_correct": self.side_correct,
@@ -220,16 +239,18 @@ def run_scenario(
     sim = SteppedSimulation(scenario)
     prior = sim.prior
 
-    from ..interfaces.markers import MarkerInterface
+    from ..interfaces.registry import InterfaceContext
     from ..teaching.session import TeachingSession
 
-    interface = MarkerInterface(sim.intrinsics, sim.mount, sim.marker_config)
+    context = InterfaceContext(sim.intrinsics, sim.mount, markers=sim.marker_config, seed=sim.seed)
+    interface = _Tap(sim.interface_spec.factory(context))
     session = TeachingSession(interface, sim.mount, scenario.teaching, prior=prior)
     teacher = sim.teacher
 
     events: list[TimedEvent] = []
     true_rows: list[tuple[float, ...]] = []
     est_rows: list[tuple[float, ...]] = []
+    cube_rows: list[tuple[float, ...]] = []
     frames: list[AnimationFrame] = []
     next_anim = 0.0
     next_progress = 0.0
@@ -255,6 +276,8 @@ def run_scenario(
             true_rows.append((t, frame.true_pose.x, frame.true_pose.y, frame.true_pose.theta, frame.v, frame.omega))
             est = frame.estimate
             est_rows.append((t, est.x, est.y, est.theta))
+            cx, cy = (math.nan, math.nan) if frame.cube is None else (frame.cube.x, frame.cube.y)
+            cube_rows.append((t, cx, cy, 1.0 if step.state is TeachingState.RECORD else 0.0))
             for ev in step.events:
                 events.append(TimedEvent(ev.t, "session", ev.kind.value, ev.detail))
             for tt, what in teacher.log[teacher_logged:]:
@@ -262,7 +285,7 @@ def run_scenario(
             teacher_logged = len(teacher.log)
             if animation_every_s is not None and t >= next_anim - eps:
                 next_anim += animation_every_s
-                frames.append(_snapshot(frame, interface, step.state))
+                frames.append(_snapshot(frame, interface.last, step.state))
             if progress is not None and t >= next_progress - eps:
                 next_progress += 1.0
                 progress(Progress(t, step.state, teacher.phase, teacher.progress_fraction()))
@@ -290,13 +313,25 @@ def run_scenario(
     teaching_time = None
     if outcome is not None and outcome.kind is OutcomeKind.DONE and session.record_started_t is not None:
         teaching_time = outcome.t - session.record_started_t
+    side_correct = None if border is None else border.side is scenario.keep_off
     if failure is not None:
         success, reason = False, failure
+        cause = TrialCause.COLLISION if failure.startswith("collision") else TrialCause.TIME_LIMIT
     elif outcome is None:
-        success, reason = False, "the teaching did not end"
+        success, reason, cause = False, "the teaching did not end", TrialCause.TIME_LIMIT
     else:
         success = outcome.kind is OutcomeKind.DONE
         reason = f"{outcome.kind.value}: {outcome.reason}"
+        cause = {
+            OutcomeKind.DONE: TrialCause.DONE,
+            OutcomeKind.CANCELLED: TrialCause.CANCELLED,
+            OutcomeKind.FAILED: TrialCause.SESSION_FAILED,
+        }[outcome.kind]
+        if cause is TrialCause.DONE and side_correct is False:
+            cause = TrialCause.WRONG_SIDE
+    # A failed trial is scored as if the map had stayed as it was (a wrong side included: the
+    # system should have refused); the whole-map figures keep the posterior as learned.
+    scored = posterior if not cause.failed else prior
     events.sort(key=lambda e: e.t)
     wall = time.perf_counter() - wall0
     return TrialResult(
@@ -311,7 +346,9 @@ def run_scenario(
         teaching_time_s=teaching_time,
         border_length_m=perimeter(scenario.border),
         learned_length_m=border.length if border is not None else None,
-        side_correct=None if border is None else border.side is scenario.keep_off,
+        side_correct=side_correct,
+        region_iou=region_iou(prior, scored, ground_truth, scenario.keep_off),
+        cause=cause,
         sim_time_s=sim_time,
         wall_time_s=wall,
         events=tuple(events),
@@ -322,6 +359,7 @@ def run_scenario(
         ground_truth=ground_truth,
         true_path=np.asarray(true_rows, dtype=np.float64).reshape(-1, 6),
         estimated_path=np.asarray(est_rows, dtype=np.float64).reshape(-1, 4),
+        cube_path=np.asarray(cube_rows, dtype=np.float64).reshape(-1, 4),
         recorded_path=np.asarray(session.recorded_path, dtype=np.float64).reshape(-1, 2),
         marker_trail=np.asarray(session.marker_trail, dtype=np.float64).reshape(-1, 2),
         keep_off_point=teacher.keep_off_point,
@@ -332,21 +370,39 @@ def run_scenario(
     )
 
 
-def _snapshot(frame: CameraFrame, interface: Any, state: TeachingState) -> AnimationFrame:
-    import cv2
+class _Tap:
+    """The interface, with its last output kept (for the animation): the runner learns what the
+    interface saw from what it returned, never from its internals."""
 
-    image = frame.image
-    small = cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
-    dets = tuple(
-        (int(d.marker_id), np.asarray(d.corners, dtype=np.float64) * 0.5)
-        for d in getattr(interface, "last_detections", ())
-    )
-    chosen = getattr(interface, "last_chosen", None)
+    def __init__(self, inner: HumanRobotInterface) -> None:
+        self.inner = inner
+        self.last = InterfaceOutput()
+
+    def observe(self, t: float, observation: object) -> InterfaceOutput:
+        self.last = self.inner.observe(t, observation)
+        return self.last
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+
+def _snapshot(frame: CameraFrame, seen: InterfaceOutput, state: TeachingState) -> AnimationFrame:
+    small = None
+    if frame.image is not None:
+        import cv2
+
+        image = frame.image
+        small = np.asarray(
+            cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA),
+            dtype=np.uint8,
+        )
+    dets = tuple((m.label, np.asarray(m.corners, dtype=np.float64) * 0.5) for m in seen.marks)
+    chosen = next((m.label for m in seen.marks if m.chosen), None)
     return AnimationFrame(
         t=frame.t,
-        image=np.asarray(small, dtype=np.uint8),
+        image=small,
         detections=dets,
-        chosen=None if chosen is None else int(chosen.marker_id),
+        chosen=chosen,
         true_pose=frame.true_pose,
         estimated_pose=frame.estimate,
         cube_xy=None if frame.cube is None else frame.cube.xy,

@@ -14,12 +14,16 @@ Format (every length in metres, every time in seconds, map-frame coordinates)::
     seed: 1                      # everything random derives from it (default 0)
     time_limit_s: 600            # the trial fails when it takes longer (default 600)
     cancel_at_s: 40              # optional: the teacher shows green at this time (cancels)
+    interface: markers           # the interface by name: markers (default: rendered frames, ArUco)
+                                 # or ideal (ground truth, no rendering; see interfaces.ideal)
     robot:    {radius_m: 0.18, max_v_m_s: 0.7, ...}           # RobotConfig
     camera:   {rate_hz: 15, pitch_deg: 33, pixel_noise_std: 1.5, ...}   # SimCameraConfig
     noise:
       odometry:     {alpha1: 0.01, alpha2: 0.001, alpha3: 0.01, alpha4: 0.001}
-      localization: {sigma_xy_m: 0.03, sigma_theta_deg: 1.5, rate_hz: 5, ...}
-    teacher:  {style: guide, speed_m_s: 0.2, lead_m: 0.8, hide_at_s: 30, ...}  # TeacherConfig
+      localization: {sigma_xy_m: 0.03, sigma_theta_deg: 1.5, rate_hz: 5, ...,
+                     jump: {t_s: 20, dx_m: 2.0, back_after_s: 0.3}}   # optional injected fault
+    teacher:  {style: guide, speed_m_s: 0.2, lead_m: 0.8, hide_at_s: 30, ...,  # TeacherConfig
+               novice: {speed_min_m_s: 0.1, speed_max_m_s: 0.5, ...}}            # NoviceConfig
     teaching: {keep_off_method: exact, border_source: robot_path, done_after_still_s: 10,
                controller: {stop_distance_m: 0.5, v_max: 0.4, ...}}           # TeachingConfig
     markers:  {dictionary: DICT_4X4_50, marker_length_m: ..., ...}           # MarkerConfig
@@ -28,8 +32,9 @@ Format (every length in metres, every time in seconds, map-frame coordinates)::
       - {start_pose: [0.6, 2.8, -0.5], seed: 2}
 
 ``teacher.style``: ``walk`` (the person walks along the border line, the robot chasing the cube
-cuts the corners) or ``guide`` (the default: the person leads the robot round every corner); see
-``sim.teacher``. ``trials`` (the evaluation's dataset files have it): trial K (1-based) is the
+cuts the corners), ``guide`` (the default: the person leads the robot round every corner) or
+``novice`` (an unpractised person: uneven pace, pauses, a carried cube, hidden now and then,
+corners overshot); see ``sim.teacher``. ``trials`` (the evaluation's dataset files have it): trial K (1-based) is the
 scenario with K's ``start_pose`` and ``seed`` instead of the top-level ones (``with_trial``,
 ``vborders simulate FILE --trial K``); without ``--trial`` the top-level ones are used.
 
@@ -97,6 +102,7 @@ class Scenario:
     markers: dict[str, Any] = field(default_factory=dict)
     source: Path | None = None
     trials: tuple[ScenarioTrial, ...] = ()
+    interface: str = "markers"
 
     def __post_init__(self) -> None:
         where = str(self.source) if self.source else "scenario"
@@ -104,6 +110,9 @@ class Scenario:
         object.__setattr__(self, "border", _check_border(poly, where))
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
             raise ConfigError(f"{where}: key 'time_limit_s': expected a number > 0, got {self.time_limit_s!r}")
+        from ..interfaces.registry import interface_spec
+
+        interface_spec(self.interface, f"{where}: key 'interface'")
 
     @property
     def border_length_m(self) -> float:
@@ -134,6 +143,7 @@ class Scenario:
             "seed": self.seed,
             "time_limit_s": self.time_limit_s,
             "cancel_at_s": self.cancel_at_s,
+            "interface": self.interface,
             "source": str(self.source) if self.source else None,
             "robot": _jsonable(self.robot),
             "camera": _jsonable(self.camera),
@@ -161,6 +171,7 @@ _TOP_KEYS = (
     "teaching",
     "markers",
     "trials",
+    "interface",
 )
 _REQUIRED = ("map", "border", "keep_off", "start_pose")
 
@@ -208,6 +219,9 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
     time_limit = _number(doc.get("time_limit_s", 600.0), file, "time_limit_s", positive=True)
     cancel = doc.get("cancel_at_s")
     cancel_at = None if cancel is None else _number(cancel, file, "cancel_at_s", positive=True)
+    interface = doc.get("interface", "markers")
+    if not isinstance(interface, str):
+        raise ConfigError(f"{file}: key 'interface': expected an interface name such as markers, got {interface!r}")
     name = doc.get("name", source.stem if source else "scenario")
     if not isinstance(name, str):
         raise ConfigError(f"{file}: key 'name': expected a string, got {name!r}")
@@ -242,6 +256,7 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
             markers=dict(markers),
             source=source,
             trials=trials,
+            interface=interface.strip(),
         )
     except ConfigError as exc:
         msg = str(exc)

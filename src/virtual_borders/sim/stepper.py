@@ -15,6 +15,12 @@ Order within a tick: the camera frame (when due: the teacher moves the cube for 
 pose, then the camera renders it from the true pose), then the localizer (at its rate), then the
 base under the last fresh command, the collision check and odometry.
 
+The frame holds what the scenario's interface (``interface:``, by name through
+``interfaces.registry``) takes: an ``ImageObservation`` of the rendered image for a camera
+interface, or the ``GroundTruthObservation`` (no rendering at all) for ``ideal``.
+An injected localization fault (``noise.localization.jump``) shifts map->odom, and with it the
+estimate, in the map frame while it lasts.
+
 Seeds: ``SeedSequence(seed).spawn(6)`` gives, in this order, the generators of odometry,
 localizer, teacher, camera and floor texture (the sixth is spare). A restarted trial draws new
 ones from ``SeedSequence([seed, trial])``; the floor texture stays (it is part of the world).
@@ -33,7 +39,10 @@ from ..core.fusion import apply_border
 from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
 from ..errors import ConfigError
-from .camera import CameraRenderer, CubePose, build_floor_texture, cube_model_from_layout
+from ..interfaces.ideal import GroundTruthObservation
+from ..interfaces.registry import InterfaceSpec, interface_spec
+from ..teaching.hri import ImageObservation
+from .camera import CameraRenderer, CubePose, Occluder, build_floor_texture, cube_model_from_layout
 from .noise import Localizer, Odometry
 from .robot import DiffDriveRobot
 from .scenario import Scenario, marker_config
@@ -48,7 +57,9 @@ _EPS = 1e-9
 class CameraFrame:
     """One rendered frame and the robot's state when it was taken.
 
-    ``t``: simulated seconds; ``image``: uint8 (H, W) grey. Poses: ``true_pose`` (map frame),
+    ``t``: simulated seconds; ``image``: uint8 (H, W) grey, None when the interface needs none
+    (``ideal``); ``observation``: what the interface takes (``ImageObservation`` or
+    ``GroundTruthObservation``). Poses: ``true_pose`` (map frame),
     ``odom_pose`` (odom_from_base), ``map_from_odom`` (the localizer's correction) and
     ``estimate`` = map_from_odom ∘ odom_from_base (what amcl + odometry give a robot; the teaching
     gets this, never the truth). ``v`` (m/s), ``omega`` (rad/s): the base's true velocity.
@@ -56,7 +67,8 @@ class CameraFrame:
     the cube is hidden)."""
 
     t: float
-    image: NDArray[np.uint8]
+    image: NDArray[np.uint8] | None
+    observation: object
     true_pose: Pose2D
     odom_pose: Pose2D
     map_from_odom: Pose2D
@@ -66,6 +78,14 @@ class CameraFrame:
     phase: TeacherPhase
     colour: Colour
     cube: CubePose | None
+
+    @property
+    def rendered_image(self) -> NDArray[np.uint8]:
+        """The image, for a consumer that needs one (a simulation built with ``render=True``)."""
+        if self.image is None:
+            raise ConfigError("simulator: this frame has no image (the interface needs none); build the "
+                              "simulation with render=True")
+        return self.image
 
 
 @dataclass(frozen=True)
@@ -105,11 +125,12 @@ class SteppedSimulation:
     ``tick(v, omega, fresh)`` advances one physics step (``dt`` s); before it, ``camera_due()``
     says whether a frame is to be taken at the current time ``t`` (``frame()`` renders it).
     ``restart()`` begins a new trial from the start pose with a fresh teacher while time runs on.
-    ``seed`` overrides the scenario's. Raises ConfigError when the border or the start is off the
-    map or the robot would start overlapping an obstacle.
+    ``seed`` overrides the scenario's. ``render``: whether to render camera images (None: when
+    the scenario's interface takes them; the ROS bridge always needs them). Raises ConfigError
+    when the border or the start is off the map or the robot would start overlapping an obstacle.
     """
 
-    def __init__(self, scenario: Scenario, seed: int | None = None) -> None:
+    def __init__(self, scenario: Scenario, seed: int | None = None, render: bool | None = None) -> None:
         from ..interfaces.cube import cube_face_markers
 
         self.scenario = scenario
@@ -127,6 +148,10 @@ class SteppedSimulation:
                 f"{rc.radius_m} m) overlapping an obstacle at ({start.x}, {start.y})"
             )
         self.marker_config = marker_config(scenario)
+        self.interface_spec: InterfaceSpec = interface_spec(scenario.interface, scenario.where("interface"))
+        # Only a camera interface gets rendered frames; the others get the ground truth.
+        self.renders = self.interface_spec.needs is ImageObservation if render is None else bool(render)
+        self.occluder = Occluder(self.prior, scenario.camera.occlusion_height_m)
         self.cube = cube_model_from_layout(cube_face_markers(self.marker_config))
         cam = scenario.camera
         self.camera_period = 1.0 / cam.rate_hz
@@ -161,7 +186,7 @@ class SteppedSimulation:
         self.robot = DiffDriveRobot(sc.start_pose, sc.robot)
         self.odometry = Odometry(sc.noise.odometry, rng_odom, self.dt)
         self.localizer = Localizer(sc.noise.localization, rng_loc, self.robot.pose, self.odometry.pose)
-        self.renderer = CameraRenderer(sc.camera, self._floor, self.cube, rng_cam)
+        self.renderer = CameraRenderer(sc.camera, self._floor, self.cube, rng_cam, self.occluder)
         mcfg = self.marker_config
         ids = {Colour.GREEN: mcfg.green_id, Colour.BLUE: mcfg.blue_id, Colour.RED: mcfg.red_id}
         view = ViewCone.from_camera(sc.camera, self.cube.size_m, sc.teacher.view_margin_deg, sc.teacher.max_range_m)
@@ -208,13 +233,22 @@ class SteppedSimulation:
         tt = self.trial_time
         pose = self.robot.pose
         shown = self.teacher.update(tt, pose)
-        image = self.renderer.render(tt, pose, shown.cube)
+        image: NDArray[np.uint8] | None = None
+        observation: object
+        if self.renders:
+            image = self.renderer.render(tt, pose, shown.cube)
+            observation = ImageObservation(image)
+        else:
+            seen = shown.cube is not None and self.renderer.sees_cube(pose, shown.cube)
+            centre = None if not seen or shown.cube is None else self.renderer.cube_in_camera(pose, shown.cube)
+            observation = GroundTruthObservation(centre, shown.colour)
         return CameraFrame(
             t=self.t,
             image=image,
+            observation=observation,
             true_pose=pose,
             odom_pose=self.odometry.pose,
-            map_from_odom=self.localizer.map_from_odom,
+            map_from_odom=self.map_from_odom(),
             estimate=self.estimate(),
             v=self.robot.v,
             omega=self.robot.omega,
@@ -247,6 +281,13 @@ class SteppedSimulation:
         self.t = self._k * self.dt
         return None if hit is None else Collision(self.t, hit)
 
+    def map_from_odom(self) -> Pose2D:
+        """The localizer's published correction, with an injected jump while it lasts."""
+        mo = self.localizer.map_from_odom
+        jump = self.scenario.noise.localization.jump
+        offset = None if jump is None else jump.offset(self.trial_time)
+        return mo if offset is None else offset.compose(mo)
+
     def estimate(self) -> Pose2D:
         """The localized pose map_from_odom ∘ odom_from_base (what amcl + odometry give)."""
-        return self.localizer.estimate(self.odometry.pose)
+        return self.map_from_odom().compose(self.odometry.pose)

@@ -39,7 +39,7 @@ from .machine import Action, TeachingMachine, Transition
 from .recorder import PointTrail, PoseRecorder
 
 if TYPE_CHECKING:
-    from ..interfaces.base import HumanRobotInterface, Target
+    from .hri import HumanRobotInterface, Target
 
 __all__ = ["LogEntry", "StepResult", "TeachingSession", "VelocityCommand"]
 
@@ -166,6 +166,8 @@ class TeachingSession:
         self._controller.reset()
         self._queue.clear()
         self._last_t = None
+        # The interface's carried-over state (a debounced colour) belongs to the old teaching.
+        self.interface.reset()
         self._setup(prior)
 
     def step(self, t: float, pose_in_map: Pose2D | None, observation: object) -> StepResult:

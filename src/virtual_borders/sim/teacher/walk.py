@@ -15,8 +15,8 @@ class WalkTeacher(Teacher):
     """Walks the border line at walking pace, waiting while the robot lags (more than
     ``lead_m`` from the cube's next position, or that position out of the robot's view); when
     the robot has stood still for ``stall_wait_s`` (it waits at an obstacle or cannot turn into
-    an acute corner) the person walks on 0.5 m along the border, which may free it, and waits there. To close the loop the
-    person walks on past the start until the robot stands at the start."""
+    an acute corner) the person walks on 0.5 m along the border, which may free it, and waits
+    there. To close the loop the person walks on past the start until the robot stands on it."""
 
     style = TeacherStyle.WALK
     holds_on_free_floor = True

@@ -1,4 +1,5 @@
 """Pictures of a simulated teaching: the result PNG and the animated GIF (matplotlib, Agg).
+They draw simulator types, so they live in ``sim`` (no lower layer imports them).
 
 matplotlib is imported inside the functions (and switched to the headless Agg backend), so
 importing this module costs nothing and nothing here needs a display. Files are written
@@ -18,13 +19,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.grid import OccupancyGrid
-from .atomic import atomic_open, atomic_write_bytes
+from ..interfaces.cube import FaceColour
+from ..io.atomic import atomic_open, atomic_write_bytes
 
 if TYPE_CHECKING:
-    from ..sim.runner import AnimationFrame, TrialResult
+    from .runner import AnimationFrame, TrialResult
 
-# Marker colours for drawing, by the cube colour's name (RGB in 0..1).
-_COLOURS = {"green": (0.15, 0.65, 0.2), "blue": (0.15, 0.4, 0.9), "red": (0.85, 0.15, 0.15)}
+# Drawing colours (RGB in 0..1) of the cube's colours.
+_COLOURS: dict[FaceColour, tuple[float, float, float]] = {
+    FaceColour.GREEN: (0.15, 0.65, 0.2),
+    FaceColour.BLUE: (0.15, 0.4, 0.9),
+    FaceColour.RED: (0.85, 0.15, 0.15),
+}
 
 
 def _pyplot() -> Any:
@@ -211,8 +217,11 @@ def _animation_rgb(result: TrialResult, frames: Sequence[AnimationFrame], width_
     cube_patch = Polygon(np.zeros((4, 2)), closed=True, fc="g", ec="k", lw=0.6)
     ax_map.add_patch(cube_patch)
     title = ax_map.set_title("", fontsize=9)
-    h, w = frames[0].image.shape
-    cam_img = ax_cam.imshow(frames[0].image, cmap="gray", vmin=0, vmax=255, interpolation="bilinear")
+    # An interface without images (``ideal``) leaves the camera panel blank.
+    blank = np.full((240, 320), 255, dtype=np.uint8)
+    first = frames[0].image if frames[0].image is not None else blank
+    h, w = first.shape
+    cam_img = ax_cam.imshow(first, cmap="gray", vmin=0, vmax=255, interpolation="bilinear")
     ax_cam.set_xlim(-0.5, w - 0.5)
     ax_cam.set_ylim(h - 0.5, -0.5)
     ax_cam.set_xticks([])
@@ -223,9 +232,9 @@ def _animation_rgb(result: TrialResult, frames: Sequence[AnimationFrame], width_
 
     mc = result.scenario.markers
     ids = {
-        int(mc.get("green_id", MarkerConfig.green_id)): "green",
-        int(mc.get("blue_id", MarkerConfig.blue_id)): "blue",
-        int(mc.get("red_id", MarkerConfig.red_id)): "red",
+        str(mc.get("green_id", MarkerConfig.green_id)): FaceColour.GREEN,
+        str(mc.get("blue_id", MarkerConfig.blue_id)): FaceColour.BLUE,
+        str(mc.get("red_id", MarkerConfig.red_id)): FaceColour.RED,
     }
     out: list[NDArray[np.uint8]] = []
     tp = result.true_path
@@ -242,23 +251,25 @@ def _animation_rgb(result: TrialResult, frames: Sequence[AnimationFrame], width_
             cx, cy = fr.cube_xy
             square = [[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half], [cx - half, cy + half]]
             cube_patch.set_xy(square)
-            cube_patch.set_facecolor(_COLOURS[fr.colour.value])
+            cube_patch.set_facecolor(_COLOURS[fr.colour])
             cube_patch.set_visible(True)
         else:
             cube_patch.set_visible(False)
         title.set_text(f"t = {fr.t:5.1f} s   state {fr.state.name}   cube {fr.colour.value}")
-        cam_img.set_data(fr.image)
+        cam_img.set_data(fr.image if fr.image is not None else blank)
         for k, line in enumerate(outlines):
             if k < len(fr.detections):
                 mid, corners = fr.detections[k]
                 q = _closed(corners)
                 line.set_data(q[:, 0], q[:, 1])
-                line.set_color(_COLOURS.get(ids.get(mid, ""), (1.0, 1.0, 0.0)))
+                colour = ids.get(mid)
+                line.set_color(_COLOURS[colour] if colour is not None else (1.0, 1.0, 0.0))
                 line.set_linewidth(2.5 if mid == fr.chosen else 1.0)
                 line.set_visible(True)
             else:
                 line.set_visible(False)
-        seen = ids.get(fr.chosen, "none") if fr.chosen is not None else "none"
+        chosen = ids.get(fr.chosen) if fr.chosen is not None else None
+        seen = chosen.value if chosen is not None else "none"
         cam_title.set_text(f"camera: {len(fr.detections)} markers, chosen {seen}")
         fig.canvas.draw()
         rgba = np.asarray(fig.canvas.buffer_rgba())

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from virtual_borders.io.render import map_rgb, save_animation_gif, save_result_png
 from virtual_borders.sim.lab import build_lab
+from virtual_borders.sim.pictures import map_rgb, save_animation_gif, save_result_png
 from virtual_borders.sim.runner import run_scenario
 from virtual_borders.sim.scenario import scenario_from_dict
 
