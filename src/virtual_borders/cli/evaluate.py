@@ -18,9 +18,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description=(
             "Run the paper's evaluation protocol in the simulator: 10 borders of 4..13 m in the built-in "
             "lab, TRIALS teachings each from different start poses and seeds, in parallel worker processes, "
-            "with rendered camera frames and the real marker interface. Every border source x keep-off "
-            "method is scored on the same trials. Writes results.csv, summary.json, report.md and PNG plots "
-            "into DIR; --ablation and --sweep add the noise-source and sensitivity studies."
+            "with rendered camera frames and the real marker interface, under one or all teacher styles. "
+            "Every border source x keep-off method is scored on the same trials, with the localization "
+            "floor beside it. Writes results.csv, summary.json, report.md and PNG plots into DIR; --pace, "
+            "--ablation and --sweep add the pace sweep and the noise-source and sensitivity studies."
         ),
     )
     p.add_argument("--trials", type=int, default=5, help="trials per border (default 5, the paper's)")
@@ -32,18 +33,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--sweep", action="store_true",
                    help="also sweep the localization error and the teacher's lead distance")
     p.add_argument("--ablation", action="store_true", help="also rerun with each noise source switched off")
-    p.add_argument("--full", action="store_true", help="--sweep and --ablation (what docs/evaluation shows)")
+    p.add_argument("--full", action="store_true",
+                   help="all three teacher styles (the 150 main trials) and the pace sweep: what docs/evaluation "
+                   "shows")
+    p.add_argument("--pace", action="store_true",
+                   help="also sweep the teacher's pace 0.1..0.5 m/s for walk and novice (first trial of each border)")
+    p.add_argument("--pace-trials", type=int, default=1, help="trials per border and pace level (default 1)")
     p.add_argument("--sweep-trials", type=int, default=1, help="trials per border and sweep level (default 1)")
     p.add_argument("--ablation-trials", type=int, default=1,
                    help="trials per border and noise configuration (default 1)")
     p.add_argument("--quick", action="store_true", help="a smoke run: 1 trial on the 4 m and 5 m borders only")
     p.add_argument("--dataset", type=Path, default=None, metavar="DIR",
                    help="dataset folder (default: the committed files in virtual_borders/data/evaluation)")
-    p.add_argument("--teacher", choices=("walk", "guide"), default="walk",
-                   help="how the simulated person teaches: walk the border line (default) or guide the robot "
-                   "round each corner")
-    p.add_argument("--both-styles", action="store_true",
-                   help="also run the main trials with the other teacher style (on by default with --full)")
+    p.add_argument("--teacher", choices=("walk", "guide", "novice"), default="walk",
+                   help="how the simulated person teaches: walk the border line (default), guide the robot "
+                   "round each corner, or novice (an unpractised person: uneven pace, pauses, carried cube, "
+                   "hidden now and then, corners overshot)")
+    p.add_argument("--all-styles", "--both-styles", dest="all_styles", action="store_true",
+                   help="run the main trials under all three teacher styles, --teacher's first (on with --full)")
+    p.add_argument("--interface", choices=("markers", "ideal"), default=None,
+                   help="the interface of every trial (default: the scenarios', markers); ideal skips rendering")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--make-dataset", type=Path, default=None, metavar="DIR",
@@ -94,33 +103,37 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
-    from ..evaluation.pipeline import EvaluationOptions, command_line, evaluate
+    from ..evaluation.pipeline import ALL_STYLES, EvaluationOptions, command_line, evaluate
     from ..sim.teacher import TeacherStyle
 
     if args.make_dataset is not None:
         return cmd_dataset(argparse.Namespace(dir=args.make_dataset, check=False))
-    for name in ("trials", "sweep_trials", "ablation_trials"):
+    for name in ("trials", "sweep_trials", "ablation_trials", "pace_trials"):
         if getattr(args, name) < 1:
             flag = "--" + name.replace("_", "-")
             raise ConfigError(f"argument {flag}: expected an integer >= 1, got {getattr(args, name)}")
     trials, maps = args.trials, tuple(args.maps)
     if args.quick:
         trials, maps = 1, maps or ("4", "5")
+    first = TeacherStyle(args.teacher)
+    styles = (first, *(s for s in ALL_STYLES if s is not first)) if args.all_styles or args.full else (first,)
     options = EvaluationOptions(
         out=args.out,
         trials=trials,
         workers=args.workers,
         maps=maps,
-        sweep=args.sweep or args.full,
-        ablation=args.ablation or args.full,
+        sweep=args.sweep,
+        ablation=args.ablation,
         sweep_trials=args.sweep_trials,
         ablation_trials=args.ablation_trials,
         dataset_dir=args.dataset,
         progress=not args.no_progress,
         plots=not args.no_plots,
         command=command_line(),
-        teacher=TeacherStyle(args.teacher),
-        compare_styles=True if args.both_styles else None,
+        styles=styles,
+        pace=args.pace or args.full,
+        pace_trials=args.pace_trials,
+        overrides={"interface": args.interface} if args.interface else {},
     )
     result = evaluate(options)
     _print_headline(result.summary, result.main_wall_time_s, len(result.main))
@@ -131,24 +144,17 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _print_headline(summary: dict[str, Any], wall: float, n: int) -> None:
-    def pct(x: float | None) -> str:
-        return "  —  " if x is None else f"{100 * x:6.2f}"
+    def num(x: float | None, scale: float = 1.0, digits: int = 3) -> str:
+        return "  —  " if x is None else f"{scale * x:.{digits}f}"
 
-    paper = summary["methods"]["paper"]
-    ours = summary["methods"]["ours"]
-    overall = summary["overall"]
-    print(f"{n} trials in {wall:.0f} s wall ({summary['failed_trials']} failed)")
-    print("                         Jaccard %   IoU    deviation cm  failed")
-    print(f"  the paper (real robot)  {100 * summary['paper']['jaccard']['avg']:6.2f}     —         —          —")
-    for label, key in (("paper's method (sim)", paper), ("ours (sim)", ours)):
-        b = overall[key]
-        iou = b["iou"]["mean"]
-        dev = b["deviation_mean_cm"]["mean"]
-        print(
-            f"  {label:<22}  {pct(b['jaccard']['mean'])}   {'  —  ' if iou is None else f'{iou:5.3f}'}"
-            f"    {'  —  ' if dev is None else f'{dev:6.2f}'}        {b['failed']}"
-        )
-    fit = summary["teaching_time_fit"]
-    if fit["slope_s_per_m"] is not None:
-        print(f"  teaching time: {fit['slope_s_per_m']:.1f} s/m x L + {fit['intercept_s']:.1f} s (R² {fit['r2']:.3f});"
-              " paper 59 s at 4 m, 176 s at 13 m")
+    default = summary["methods"]["default"]
+    print(f"{n} main trials in {wall:.0f} s wall")
+    print("  teacher   paper-Jaccard %  region IoU mean   min    floor   failed")
+    for style, block in summary["styles"].items():
+        b = block["methods"][default]
+        f = block["floor"]["region_iou"]
+        print(f"  {style:<8}  {num(b['jaccard']['mean'], 100, 2):>15}  {num(b['region_iou']['mean']):>15}  "
+              f"{num(b['region_iou']['min'])}  {num(f['mean'])}  {b['failed']:>6}")
+    missed = [t for t in summary["targets"] if t["met"] is False]
+    print(f"  targets: {len(summary['targets']) - len(missed)} of {len(summary['targets'])} met"
+          + (": missed " + "; ".join(f"{t['name']} ({t['measured']})" for t in missed) if missed else ""))

@@ -1,14 +1,15 @@
-"""The whole evaluation: run the main protocol (and optionally the ablation, the sweep and the
-same trials with the other teacher style), then write results.csv, sweep.csv, ablation.csv,
-guide.csv, summary.json, report.md and the PNG plots.
+"""The whole evaluation: the main protocol under each teacher style asked for (walk, guide,
+novice), optionally the pace sweep, the localization/lead sweep and the noise-source ablation;
+then results.csv (every style's main trials), pace.csv, sweep.csv, ablation.csv, summary.json,
+report.md and the PNG plots.
 
-The protocol's teacher walks along the border (``TeacherStyle.WALK``, as a person teaching with
-the cube does); ``--guide`` reruns the main trials with the GUIDE teacher (a person who leads the
-robot round every corner), paired with the main run by start pose and seed."""
+The main trials of each style are the same start poses and seeds (paired across styles). The
+wall time the report states is that of the main trials of all the styles together."""
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import platform
@@ -23,16 +24,22 @@ from ..errors import ConfigError
 from ..io.atomic import atomic_write_text, ensure_dir
 from ..sim.teacher import TeacherStyle
 from .dataset import DatasetMap, deep_merge, load_dataset
-from .report import corner_deviation, render_report, summarize, write_csv, write_summary
-from .sweep import ablation_tasks, sweep_tasks
-from .trials import Method, TrialRecord, TrialTask, default_workers, main_tasks, records_by_key, run_tasks
+from .markdown import render_report
+from .report import summarize, write_csv, write_summary
+from .statistics import real_time_factor
+from .sweep import ablation_tasks, pace_tasks, sweep_tasks
+from .trials import TrialRecord, TrialTask, default_workers, main_tasks, records_by_key, run_tasks
+
+ALL_STYLES: tuple[TeacherStyle, ...] = (TeacherStyle.WALK, TeacherStyle.GUIDE, TeacherStyle.NOVICE)
 
 
 @dataclass(frozen=True)
 class EvaluationOptions:
-    """What to run. ``maps``: names (``border_04m``) or lengths (``4``) to restrict to, empty for
-    all; ``overrides``: scenario overrides applied to every trial (e.g. ``{"perception":
-    "ideal"}``); ``command``: the command line, echoed in the report."""
+    """What to run. ``styles``: the teacher styles of the main trials (the first one is also the
+    style of the sweep and the ablation); ``pace``: the pace sweep (walk and novice); ``maps``:
+    names (``border_04m``) or lengths (``4``) to restrict to, empty for all; ``overrides``:
+    scenario overrides applied to every trial (e.g. ``{"interface": "ideal"}``); ``command``: the
+    command line, echoed in the report."""
 
     out: Path
     trials: int = 5
@@ -47,28 +54,36 @@ class EvaluationOptions:
     plots: bool = True
     overrides: Mapping[str, Any] = field(default_factory=dict)
     command: str = "vborders evaluate"
-    teacher: TeacherStyle = TeacherStyle.WALK
-    # Also run the main trials with the other teacher style; None: with --full (sweep and ablation).
-    compare_styles: bool | None = None
+    styles: tuple[TeacherStyle, ...] = (TeacherStyle.WALK,)
+    pace: bool = False
+    pace_trials: int = 1
 
     def __post_init__(self) -> None:
         if self.trials < 1:
             raise ConfigError(f"argument --trials: expected an integer >= 1, got {self.trials}")
         if self.workers is not None and self.workers < 1:
             raise ConfigError(f"argument --workers: expected an integer >= 1, got {self.workers}")
-        if self.sweep_trials < 1 or self.ablation_trials < 1:
-            raise ConfigError("arguments --sweep-trials/--ablation-trials: expected integers >= 1")
+        if self.sweep_trials < 1 or self.ablation_trials < 1 or self.pace_trials < 1:
+            raise ConfigError("arguments --sweep-trials/--ablation-trials/--pace-trials: expected integers >= 1")
+        if not self.styles:
+            raise ConfigError("argument --teacher: expected at least one teacher style")
 
 
 @dataclass(frozen=True)
 class EvaluationOutput:
-    main: tuple[TrialRecord, ...]
+    """``by_style``: the main records per teacher style (value); ``main``: all of them."""
+
+    by_style: dict[str, tuple[TrialRecord, ...]]
+    pace: tuple[TrialRecord, ...]
     sweep: tuple[TrialRecord, ...]
     ablation: tuple[TrialRecord, ...]
-    other_style: tuple[TrialRecord, ...]
     summary: dict[str, Any]
     files: dict[str, Path]
     main_wall_time_s: float
+
+    @property
+    def main(self) -> tuple[TrialRecord, ...]:
+        return tuple(r for recs in self.by_style.values() for r in recs)
 
 
 def select_maps(maps: Sequence[DatasetMap], wanted: Sequence[str]) -> list[DatasetMap]:
@@ -127,70 +142,76 @@ def evaluate(
     out = options.out
     ensure_dir(out)
 
-    # The teacher's style is part of the protocol: every run (main, ablation, sweep) uses it.
-    base = deep_merge({"teacher": {"style": options.teacher.value}}, options.overrides)
-    tasks = _with_overrides(main_tasks(chosen, options.trials), base)
+    # All styles' main trials in one pool: the wall time is that of the whole main protocol.
+    tasks: list[TrialTask] = []
+    for style in options.styles:
+        base = deep_merge({"teacher": {"style": style.value}}, options.overrides)
+        tasks += [dataclasses.replace(t, config=style.value)
+                  for t in _with_overrides(main_tasks(chosen, options.trials), base)]
     t0 = clock()
-    main = run_tasks(tasks, workers=workers, progress=options.progress, description="evaluation")
+    records = run_tasks(tasks, workers=workers, progress=options.progress, description="main trials")
     main_wall = clock() - t0
-    known = records_by_key(tasks, main)
+    known = records_by_key(tasks, records)
+    by_style: dict[str, list[TrialRecord]] = {s.value: [] for s in options.styles}
+    for rec in records:
+        by_style[rec.config].append(rec)
 
-    ablation: list[TrialRecord] = []
     extra_wall = 0.0
-    if options.ablation:
-        at = _with_overrides(ablation_tasks(chosen, options.ablation_trials), base)
+    pace: list[TrialRecord] = []
+    if options.pace:
+        pt = [dataclasses.replace(t, overrides=deep_merge(t.overrides, options.overrides))
+              for t in pace_tasks(chosen, options.pace_trials)]
         t1 = clock()
+        pace = run_tasks(pt, workers=workers, progress=options.progress, description="pace sweep", known=known)
+        extra_wall += clock() - t1
+        known.update(records_by_key(pt, pace))
+    first = deep_merge({"teacher": {"style": options.styles[0].value}}, options.overrides)
+    ablation: list[TrialRecord] = []
+    if options.ablation:
+        at = _with_overrides(ablation_tasks(chosen, options.ablation_trials), first)
+        t2 = clock()
         ablation = run_tasks(at, workers=workers, progress=options.progress, description="noise sources",
                              known=known)
-        extra_wall += clock() - t1
+        extra_wall += clock() - t2
         known.update(records_by_key(at, ablation))
     sweep: list[TrialRecord] = []
     if options.sweep:
-        st = _with_overrides(sweep_tasks(chosen, options.sweep_trials), base)
-        t2 = clock()
-        sweep = run_tasks(st, workers=workers, progress=options.progress, description="sweep", known=known)
-        extra_wall += clock() - t2
-    other: list[TrialRecord] = []
-    other_style = TeacherStyle.GUIDE if options.teacher is TeacherStyle.WALK else TeacherStyle.WALK
-    compare = options.compare_styles if options.compare_styles is not None else options.sweep and options.ablation
-    if compare:
-        ot = [
-            dataclasses.replace(t, experiment=other_style.value, config=f"teacher {other_style.value}")
-            for t in _with_overrides(main_tasks(chosen, options.trials),
-                                     deep_merge(base, {"teacher": {"style": other_style.value}}))
-        ]
+        st = _with_overrides(sweep_tasks(chosen, options.sweep_trials), first)
         t3 = clock()
-        other = run_tasks(ot, workers=workers, progress=options.progress,
-                          description=f"{other_style.value} teacher")
+        sweep = run_tasks(st, workers=workers, progress=options.progress, description="sweep", known=known)
         extra_wall += clock() - t3
 
-    simulated = sum(r.sim_time_s for r in main if math.isfinite(r.sim_time_s))
-    trial_wall = sum(r.wall_time_s for r in main if math.isfinite(r.wall_time_s))
-    perception = str(options.overrides.get("perception", "rendered"))
+    simulated = sum(r.sim_time_s for r in records if math.isfinite(r.sim_time_s))
     run: dict[str, Any] = {
         "command": options.command,
         "main_wall_time_s": round(main_wall, 1),
         "extra_wall_time_s": round(extra_wall, 1),
         "workers": workers,
         "cpu_count": os.cpu_count(),
-        "perception": perception,
-        "teacher_style": options.teacher.value,
-        "other_style": other_style.value if other else None,
+        "interface": str(options.overrides.get("interface", "markers")),
+        "teacher_styles": [s.value for s in options.styles],
         "simulated_s": round(simulated, 1),
-        "real_time_factor": round(simulated / trial_wall, 2) if trial_wall > 0 else None,
+        "real_time_factor": round(real_time_factor(records), 2),
         "environment": _environment(),
     }
     files: dict[str, Path] = {}
     pictures: dict[str, str] = {}
+    first_recs = by_style[options.styles[0].value]
     if options.plots:
         from . import plots
 
-        named = {
-            "teaching_time": ("teaching_time.png", lambda p: plots.plot_teaching_time(p, main)),
-            "accuracy": ("accuracy.png", lambda p: plots.plot_accuracy(p, main)),
-            "gallery": ("borders.png", lambda p: plots.plot_gallery(p, main, chosen)),
+        named: dict[str, tuple[str, Callable[[Path], None]]] = {
+            "teaching_time": ("teaching_time.png", lambda p: plots.plot_teaching_time(p, first_recs)),
+            "accuracy": ("accuracy.png", lambda p: plots.plot_accuracy(p, first_recs)),
+            "gallery": ("borders.png", lambda p: plots.plot_gallery(p, first_recs, chosen)),
             "dataset": ("dataset.png", lambda p: plots.plot_dataset(p, chosen)),
         }
+        for style in options.styles[1:]:
+            recs = by_style[style.value]
+            named[f"accuracy_{style.value}"] = (f"accuracy_{style.value}.png",
+                                                functools.partial(plots.plot_accuracy, main=recs))
+        if pace:
+            named["pace"] = ("pace.png", lambda p: plots.plot_pace(p, pace))
         if ablation:
             named["ablation"] = ("noise_sources.png", lambda p: plots.plot_ablation(p, ablation))
         if sweep:
@@ -199,28 +220,20 @@ def evaluate(
             draw(out / name)
             files[role] = out / name
             pictures[role] = name
-    write_csv(out / "results.csv", main)
+    write_csv(out / "results.csv", records)
     files["results"] = out / "results.csv"
-    if other:
-        write_csv(out / f"{other_style.value}.csv", other)
-        files["other_style_csv"] = out / f"{other_style.value}.csv"
-    if ablation:
-        write_csv(out / "ablation.csv", ablation)
-        files["ablation_csv"] = out / "ablation.csv"
-    if sweep:
-        write_csv(out / "sweep.csv", sweep)
-        files["sweep_csv"] = out / "sweep.csv"
-    summary = summarize(main, sweep, ablation, run, other)
+    for name, recs in (("pace", pace), ("ablation", ablation), ("sweep", sweep)):
+        if recs:
+            write_csv(out / f"{name}.csv", recs)
+            files[f"{name}_csv"] = out / f"{name}.csv"
+    summary = summarize(by_style, pace, sweep, ablation, run)
     write_summary(out / "summary.json", summary)
     files["summary"] = out / "summary.json"
-    borders = {m.name: m.border for m in chosen}
-    corners = {m: corner_deviation(main, borders, m) for m in Method}
-    other_corners = {m: corner_deviation(other, borders, m) for m in Method} if other else None
-    report = render_report(main, sweep, ablation, run, pictures, corners=corners, other=other,
-                           other_corners=other_corners)
+    report = render_report(by_style, pace, sweep, ablation, run, pictures)
     atomic_write_text(out / "report.md", report)
     files["report"] = out / "report.md"
-    return EvaluationOutput(tuple(main), tuple(sweep), tuple(ablation), tuple(other), summary, files, main_wall)
+    return EvaluationOutput({k: tuple(v) for k, v in by_style.items()}, tuple(pace), tuple(sweep), tuple(ablation),
+                            summary, files, main_wall)
 
 
 def command_line(argv: Sequence[str] | None = None) -> str:

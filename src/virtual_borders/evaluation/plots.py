@@ -19,19 +19,22 @@ from .report import (
     PAPER_JACCARD_MIN,
     PAPER_MAP_AVG,
     PAPER_TEACHING_TIME_S,
-    group_by_config,
-    group_by_map,
-    method_stats,
-    teaching_time_fit,
 )
+from .statistics import group_by_config, group_by_map, method_stats, teaching_time_fit
 from .trials import OUR_METHOD, PAPER_METHOD, Method, TrialRecord
 
-COLOURS = {
-    Method.PAPER: "#1f77b4",
-    Method.PATH_EXACT: "#2ca02c",
-    Method.TRAIL_PAPER: "#9467bd",
-    Method.TRAIL_EXACT: "#ff7f0e",
-}
+_PALETTE = ("#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
+
+
+class _Colours:
+    """A colour per method, stable over runs (by the method's place in ``Method.all()``)."""
+
+    def __getitem__(self, m: Method) -> str:
+        ms = Method.all()
+        return _PALETTE[ms.index(m) % len(_PALETTE)] if m in ms else "#7f7f7f"
+
+
+COLOURS = _Colours()
 
 
 def _plt() -> Any:
@@ -51,7 +54,7 @@ def _save(fig: Any, path: Path, dpi: int = 110) -> None:
 
 
 def _label(m: Method) -> str:
-    role = " (paper's)" if m is PAPER_METHOD else (" (ours)" if m is OUR_METHOD else "")
+    role = " (paper's)" if m == PAPER_METHOD else (" (default)" if m == OUR_METHOD else "")
     return f"{m.title}{role}"
 
 
@@ -140,11 +143,13 @@ def plot_teaching_time(path: Path, main: Sequence[TrialRecord]) -> None:
     _save(fig, path)
 
 
-def plot_accuracy(path: Path, main: Sequence[TrialRecord], methods: Sequence[Method] = tuple(Method)) -> None:
-    """Jaccard, IoU and mean deviation per border for each method; failed trials as crosses."""
+def plot_accuracy(path: Path, main: Sequence[TrialRecord], methods: Sequence[Method] | None = None) -> None:
+    """Jaccard, region IoU and mean deviation per border for each method; failed trials as
+    crosses (at their unchanged-map score where they have one)."""
+    methods = Method.all() if methods is None else methods
     plt = _plt()
     fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
-    panels = (("jaccard", 100.0, "paper's Jaccard (%)"), ("iou", 1.0, "IoU of kept-off cells"),
+    panels = (("jaccard", 100.0, "paper's Jaccard (%)"), ("region_iou", 1.0, "region IoU"),
               ("deviation_mean_m", 100.0, "mean border deviation (cm)"))
     offsets = np.linspace(-0.25, 0.25, len(methods))
     for ax, (metric, scale, ylabel) in zip(axes, panels):
@@ -156,7 +161,7 @@ def plot_accuracy(path: Path, main: Sequence[TrialRecord], methods: Sequence[Met
                     xs.append(r.border_length_m + off)
                     ys.append(scale * float(getattr(s, metric)))
                 else:
-                    fx.append(r.border_length_m + off)
+                    fx.append((r.border_length_m + off, scale * float(getattr(s, metric))))
             ax.scatter(xs, ys, s=10, color=COLOURS[m], alpha=0.6)
             means = []
             for recs in group_by_map(main).values():
@@ -167,7 +172,8 @@ def plot_accuracy(path: Path, main: Sequence[TrialRecord], methods: Sequence[Met
                 ax.plot(mx, my, "-", color=COLOURS[m], lw=1.2, label=_label(m))
             if fx:
                 lo = ax.get_ylim()[0]
-                ax.scatter(fx, [lo] * len(fx), marker="x", color=COLOURS[m], s=30)
+                ax.scatter([x for x, _ in fx], [y if math.isfinite(y) else lo for _, y in fx], marker="x",
+                           color=COLOURS[m], s=30)
         if metric == "jaccard":
             ax.axhspan(100 * PAPER_JACCARD_MIN, 100 * PAPER_JACCARD_MAX, color="#d62728", alpha=0.08,
                        label="paper's range (96.0–99.6 %)")
@@ -223,8 +229,9 @@ def plot_gallery(path: Path, main: Sequence[TrialRecord], maps: Sequence[Dataset
     _save(fig, path)
 
 
-def plot_sweep(path: Path, sweep: Sequence[TrialRecord], methods: Sequence[Method] = tuple(Method)) -> None:
+def plot_sweep(path: Path, sweep: Sequence[TrialRecord], methods: Sequence[Method] | None = None) -> None:
     """Accuracy against the localization error and against the teacher's lead distance."""
+    methods = Method.all() if methods is None else methods
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     groups = group_by_config(sweep)
@@ -280,4 +287,30 @@ def plot_ablation(path: Path, ablation: Sequence[TrialRecord],
     fig.legend(handles, labels, loc="lower center", ncol=len(methods), fontsize=8, bbox_to_anchor=(0.5, -0.02))
     fig.subplots_adjust(bottom=0.18)
     fig.suptitle("Error by noise source (first trial of every border)", fontsize=10)
+    _save(fig, path)
+
+
+def plot_pace(path: Path, pace: Sequence[TrialRecord], method: Method = OUR_METHOD) -> None:
+    """Region IoU (mean and min) of the default method and of the localization floor against the
+    teacher's pace, one line per style."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    styles: dict[str, list[tuple[float, list[TrialRecord]]]] = {}
+    for config, recs in group_by_config(pace).items():
+        styles.setdefault(config.split(" ")[0], []).append((float(recs[0].params["pace_m_s"]), recs))
+    for k, (style, levels) in enumerate(styles.items()):
+        levels.sort(key=lambda c: c[0])
+        xs = [v for v, _ in levels]
+        colour = _PALETTE[k % len(_PALETTE)]
+        ax.plot(xs, [method_stats(r, method, "region_iou").mean for _, r in levels], "o-", color=colour,
+                label=f"{style}: mean")
+        ax.plot(xs, [method_stats(r, method, "region_iou").min for _, r in levels], "v:", color=colour,
+                label=f"{style}: min")
+        ax.plot(xs, [method_stats(r, None, "region_iou").mean for _, r in levels], "s--", color=colour, alpha=0.5,
+                label=f"{style}: localization floor (mean)")
+    ax.set_xlabel("teacher pace (m/s)")
+    ax.set_ylabel("region IoU")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.suptitle(f"Region IoU against the teacher's pace ({method.value})", fontsize=10)
     _save(fig, path)

@@ -87,3 +87,34 @@ def ablation_tasks(maps: Sequence[DatasetMap], trials_per_map: int = 1) -> list[
         for m in maps
         for t in m.trials[:trials_per_map]
     ]
+
+
+# Teacher paces of the pace sweep (m/s), for WALK and NOVICE.
+PACE_LEVELS_M_S: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5)
+PACE_STYLES: tuple[str, ...] = ("walk", "novice")
+DEFAULT_PACE_M_S = TeacherConfig().speed_m_s
+
+
+def pace_overrides(style: str, pace_m_s: float) -> dict[str, Any]:
+    """The teacher overrides of one pace level. WALK walks at the pace; NOVICE's pace wanders in
+    0.5..1.5 x the level (its default range, 0.1..0.5 m/s, is centred on 0.3 m/s). WALK's default
+    pace gives the main run's overrides exactly, so that trial is not run twice."""
+    teacher: dict[str, Any] = {"style": style}
+    if style == "novice":
+        teacher["novice"] = {"speed_min_m_s": 0.5 * pace_m_s, "speed_max_m_s": 1.5 * pace_m_s}
+    elif pace_m_s != DEFAULT_PACE_M_S:
+        teacher["speed_m_s"] = float(pace_m_s)
+    return {"teacher": teacher}
+
+
+def pace_tasks(maps: Sequence[DatasetMap], trials_per_map: int = 1,
+               styles: Sequence[str] = PACE_STYLES) -> list[TrialTask]:
+    """The first ``trials_per_map`` trials of every map at every pace level, per style (config
+    ``"<style> <pace> m/s"``, params ``pace_m_s``)."""
+    return [
+        TrialTask("pace", f"{style} {v:g} m/s", m, t.index, pace_overrides(style, v), {"pace_m_s": v})
+        for style in styles
+        for v in PACE_LEVELS_M_S
+        for m in maps
+        for t in m.trials[:trials_per_map]
+    ]

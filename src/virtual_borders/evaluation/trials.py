@@ -8,6 +8,19 @@ the scores of the border that method makes from the *same* recording against the
 truth. A failed trial (collision, time limit, a teaching that failed or raised) is a record with
 ``success`` False and every method failed; nothing is dropped.
 
+Failure is strict: a trial fails unless it ends ``done`` with the learned side equal to the true
+one (``sim.metrics.TrialCause``); a method fails on a trial when the trial failed, when it made no
+border, or when its border keeps off the wrong side. A failed method is scored with the unchanged
+map (the prior), so it counts in every mean and min instead of being left out.
+
+The *localization floor* of a trial is the teacher's true cube path while the teacher walked the
+border (its blue phase), each position moved onto the nearest point of the true border (so that
+the teacher's own habits, a guide's swings past corners, a novice's overshoots, the placement
+noise, are not counted) and put through the same localization error the session saw at that
+frame (the estimated pose composed with the inverse true pose), made into a polygon the way the
+session makes one, with the true side: what perfect following and perfect perception would have
+learned under that localization error.
+
 Determinism: everything random in a trial derives from its scenario seed, so a record depends on
 the task only, not on the worker count or the order in which workers finish; ``run_tasks``
 returns the records in task order.
@@ -21,47 +34,64 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from enum import Enum
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from ..core.geometry import FloatArray, simplify
-from ..teaching.config import BorderSource, KeepOffMethod
+from ..teaching.config import BorderSource, KeepOffMethod, TeachingConfig
 from .dataset import DatasetMap
 
 
-class Method(Enum):
-    """A border source with a keep-off method; the value is the label used in files."""
+@dataclass(frozen=True)
+class Method:
+    """A border source with a keep-off method; ``value`` is the label used in files. Every
+    combination the teaching layer offers is one (``Method.all()``), so a new border source is
+    scored without a change here."""
 
-    PAPER = "robot_path+paper"
-    PATH_EXACT = "robot_path+exact"
-    TRAIL_PAPER = "marker_trail+paper"
-    TRAIL_EXACT = "marker_trail+exact"
+    source: BorderSource
+    keep_off: KeepOffMethod
+
+    PAPER: ClassVar[Method]
+    PATH_EXACT: ClassVar[Method]
+    TRAIL_PAPER: ClassVar[Method]
+    TRAIL_EXACT: ClassVar[Method]
 
     @property
-    def source(self) -> BorderSource:
-        return BorderSource.ROBOT_PATH if self.value.startswith("robot_path") else BorderSource.MARKER_TRAIL
-
-    @property
-    def keep_off(self) -> KeepOffMethod:
-        return KeepOffMethod.PAPER if self.value.endswith("paper") else KeepOffMethod.EXACT
+    def value(self) -> str:
+        return f"{self.source.value}+{self.keep_off.value}"
 
     @property
     def title(self) -> str:
-        border = "robot path" if self.source is BorderSource.ROBOT_PATH else "marker trail"
+        border = self.source.value.replace("_", " ")
         side = "paper's keep-off" if self.keep_off is KeepOffMethod.PAPER else "exact keep-off"
         return f"{border} + {side}"
 
     @classmethod
     def of(cls, source: BorderSource, keep_off: KeepOffMethod) -> Method:
-        return cls(f"{source.value}+{keep_off.value}")
+        return cls(source, keep_off)
+
+    @classmethod
+    def parse(cls, label: str) -> Method:
+        for m in cls.all():
+            if m.value == label:
+                return m
+        raise ValueError(f"no method {label!r}")
+
+    @classmethod
+    def all(cls) -> tuple[Method, ...]:
+        return tuple(cls(s, k) for s in BorderSource for k in KeepOffMethod)
 
 
-# The paper's method, and the improved one this project proposes (marker trail as the border,
-# the marker's 3-D position as the keep-off point). The report shows all four combinations.
+Method.PAPER = Method(BorderSource.ROBOT_PATH, KeepOffMethod.PAPER)
+Method.PATH_EXACT = Method(BorderSource.ROBOT_PATH, KeepOffMethod.EXACT)
+Method.TRAIL_PAPER = Method(BorderSource.MARKER_TRAIL, KeepOffMethod.PAPER)
+Method.TRAIL_EXACT = Method(BorderSource.MARKER_TRAIL, KeepOffMethod.EXACT)
+
+# The paper's method, and the teaching's default (what a user gets): the one the targets are for.
 PAPER_METHOD = Method.PAPER
-OUR_METHOD = Method.TRAIL_EXACT
+_DEFAULTS = TeachingConfig()
+OUR_METHOD = Method(_DEFAULTS.border_source, _DEFAULTS.keep_off_method)
 
 
 @dataclass(frozen=True)
@@ -94,6 +124,8 @@ class MethodScore:
     jaccard: float = math.nan
     iou: float = math.nan
     iou_map: float = math.nan
+    region_iou: float = math.nan
+    cause: str = "done"
     deviation_mean_m: float = math.nan
     deviation_max_m: float = math.nan
     side_correct: bool | None = None
@@ -105,7 +137,8 @@ class MethodScore:
 @dataclass(frozen=True)
 class TrialRecord:
     """The reduced outcome of one task (see the module docstring). Paths (N, 2) metres, thinned
-    to ~1 cm for pictures."""
+    to ~1 cm for pictures. ``cause``: how the trial ended (``TrialCause`` value); ``floor``: the
+    localization floor scored like a method (``ok`` False when it could not be made)."""
 
     experiment: str
     config: str
@@ -126,10 +159,13 @@ class TrialRecord:
     recorded_path: FloatArray
     marker_trail: FloatArray
     true_path: FloatArray
+    cause: str = "done"
+    floor: MethodScore | None = None
+    real_time_factor: float = math.nan
 
     def score(self, method: Method) -> MethodScore:
         for s in self.scores:
-            if s.method is method:
+            if s.method == method:
                 return s
         return MethodScore(method, False, "not scored")
 
@@ -141,42 +177,128 @@ def _thin(points: FloatArray, tolerance: float = 0.01) -> FloatArray:
     return np.asarray(simplify(p, tolerance, closed=False), dtype=np.float64)
 
 
-def score_result(result: Any, task: TrialTask) -> TrialRecord:
-    """Reduce a simulator ``TrialResult`` to a ``TrialRecord``: every method's border scored
-    against the trial's ground truth (the prior with the true border merged)."""
+def _failed_score(method: Method, reason: str, cause: str, unchanged: tuple[float, float, float]) -> MethodScore:
+    j, i, r = unchanged
+    return MethodScore(method, False, reason, jaccard=j, iou=i, iou_map=math.nan, region_iou=r, cause=cause)
+
+
+def _score_border(made: Any, method: Method, result: Any, unchanged: tuple[float, float, float]) -> MethodScore:
+    """A method's border (or the floor's) scored against the trial's ground truth; a wrong side
+    is a failure scored with the unchanged map."""
     from ..core.fusion import apply_border
     from ..core.metrics import border_deviation, iou, jaccard
+    from ..sim.metrics import region_iou
+
+    truth, prior, keep_off = result.ground_truth, result.prior, result.scenario.keep_off
+    side_correct = made.side is keep_off
+    posterior = apply_border(prior, made)
+    dev = border_deviation(made.polygon, result.scenario.border)
+    common = dict(
+        deviation_mean_m=dev.mean_m,
+        deviation_max_m=dev.max_m,
+        side_correct=side_correct,
+        learned_length_m=made.length,
+        vertices=len(made.polygon),
+        polygon=np.asarray(made.polygon, dtype=np.float64).copy(),
+    )
+    if not side_correct:
+        j, i, r = unchanged
+        return MethodScore(method, False, f"wrong side: kept off the {made.side.value}", jaccard=j, iou=i,
+                           iou_map=math.nan, region_iou=r, cause="wrong_side", **common)
+    return MethodScore(
+        method,
+        True,
+        "",
+        jaccard=jaccard(posterior, truth),
+        iou=iou(posterior, truth, exclude=prior),
+        iou_map=iou(posterior, truth),
+        region_iou=region_iou(prior, posterior, truth, keep_off),
+        **common,
+    )
+
+
+def nearest_on_polygon(points: FloatArray, polygon: FloatArray) -> FloatArray:
+    """The nearest point (N, 2) of the closed polygon's outline to each point (N, 2); NaN rows
+    stay NaN."""
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    a = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+    b = np.roll(a, -1, axis=0)
+    ab = b - a
+    denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    t = np.clip(np.einsum("nij,ij->ni", p[:, None, :] - a[None], ab) / denom, 0.0, 1.0)
+    q = a[None] + t[:, :, None] * ab[None]
+    d = np.einsum("nij,nij->ni", q - p[:, None, :], q - p[:, None, :])
+    k = np.argmin(np.where(np.isfinite(d), d, np.inf), axis=1)
+    out: FloatArray = q[np.arange(len(p)), k]
+    out[~np.all(np.isfinite(p), axis=1)] = np.nan
+    return out
+
+
+def floor_trail(result: Any) -> FloatArray:
+    """The teacher's true cube positions (M, 2) while walking the border, moved onto the true
+    border and put through the localization error of its frame: estimate ∘ truth⁻¹ (see the
+    module docstring)."""
+    from ..core.geometry import Pose2D
+
+    cube = np.asarray(result.cube_path, dtype=np.float64).reshape(-1, 4)
+    true = np.asarray(result.true_path, dtype=np.float64)
+    est = np.asarray(result.estimated_path, dtype=np.float64)
+    keep = (cube[:, 3] > 0.5) & np.isfinite(cube[:, 1]) & np.isfinite(cube[:, 2])
+    on_border = nearest_on_polygon(cube[:, 1:3], np.asarray(result.scenario.border, dtype=np.float64))
+    out = []
+    for k in np.nonzero(keep)[0]:
+        t = Pose2D(float(true[k, 1]), float(true[k, 2]), float(true[k, 3]))
+        e = Pose2D(float(est[k, 1]), float(est[k, 2]), float(est[k, 3]))
+        err = e.compose(t.inverse())
+        out.append(err.transform_points(on_border[k].reshape(1, 2))[0])
+    return np.asarray(out, dtype=np.float64).reshape(-1, 2)
+
+
+def _floor_score(result: Any, unchanged: tuple[float, float, float]) -> MethodScore:
+    from ..core.border import Border
+    from ..errors import TeachingError
+    from ..teaching.extraction import extract_polygon
+
+    method = OUR_METHOD
+    pts = floor_trail(result)
+    cfg = result.scenario.teaching
+    try:
+        poly = extract_polygon(
+            pts,
+            tolerance_m=cfg.simplify_tolerance_cells * result.prior.resolution,
+            min_area_m2=cfg.min_area_m2,
+            close_distance_m=cfg.close_loop_distance_m,
+            what="localization floor",
+        )
+    except TeachingError as exc:
+        return _failed_score(method, str(exc), "no_floor", unchanged)
+    made = Border.with_side(poly, result.scenario.keep_off, source="localization floor")
+    return _score_border(made, method, result, unchanged)
+
+
+def score_result(result: Any, task: TrialTask) -> TrialRecord:
+    """Reduce a simulator ``TrialResult`` to a ``TrialRecord``: every method's border scored
+    against the trial's ground truth (the prior with the true border merged), and the floor."""
+    from ..core.metrics import iou, jaccard
+    from ..sim.metrics import TrialCause, region_iou
 
     truth = result.ground_truth
     prior = result.prior
-    true_polygon = result.scenario.border
+    unchanged = (jaccard(prior, truth), iou(prior, truth, exclude=prior),
+                 region_iou(prior, prior, truth, result.scenario.keep_off))
+    cause = result.cause
+    # The session's own failures fail every method: each would have met the same end.
+    trial_broken = cause.failed and cause is not TrialCause.WRONG_SIDE
     scores = []
-    for method in Method:
-        if not result.success:
-            scores.append(MethodScore(method, False, result.reason))
+    for method in Method.all():
+        if trial_broken:
+            scores.append(_failed_score(method, result.reason, cause.value, unchanged))
             continue
         made = result.variants.get((method.source, method.keep_off), "not made by the session")
         if isinstance(made, str):
-            scores.append(MethodScore(method, False, made))
+            scores.append(_failed_score(method, made, "no_border", unchanged))
             continue
-        posterior = apply_border(prior, made)
-        dev = border_deviation(made.polygon, true_polygon)
-        scores.append(
-            MethodScore(
-                method,
-                True,
-                "",
-                jaccard=jaccard(posterior, truth),
-                iou=iou(posterior, truth, exclude=prior),
-                iou_map=iou(posterior, truth),
-                deviation_mean_m=dev.mean_m,
-                deviation_max_m=dev.max_m,
-                side_correct=made.side is result.scenario.keep_off,
-                learned_length_m=made.length,
-                vertices=len(made.polygon),
-                polygon=np.asarray(made.polygon, dtype=np.float64).copy(),
-            )
-        )
+        scores.append(_score_border(made, method, result, unchanged))
     tt = result.teaching_time_s
     return TrialRecord(
         experiment=task.experiment,
@@ -188,8 +310,8 @@ def score_result(result: Any, task: TrialTask) -> TrialRecord:
         border_length_m=float(result.border_length_m),
         keep_off=result.scenario.keep_off.value,
         convex=task.map.convex,
-        success=bool(result.success),
-        reason=str(result.reason),
+        success=not cause.failed,
+        reason=str(result.reason) if cause is not TrialCause.WRONG_SIDE else "done with the wrong side kept off",
         teaching_time_s=math.nan if tt is None else float(tt),
         sim_time_s=float(result.sim_time_s),
         wall_time_s=float(result.wall_time_s),
@@ -198,6 +320,9 @@ def score_result(result: Any, task: TrialTask) -> TrialRecord:
         recorded_path=_thin(result.recorded_path),
         marker_trail=_thin(result.marker_trail),
         true_path=_thin(np.asarray(result.true_path)[:, 1:3]),
+        cause=cause.value,
+        floor=_floor_score(result, unchanged),
+        real_time_factor=float(result.real_time_factor),
     )
 
 
@@ -224,10 +349,11 @@ def failed_record(task: TrialTask, reason: str, wall_time_s: float = 0.0) -> Tri
         sim_time_s=math.nan,
         wall_time_s=wall_time_s,
         frames=0,
-        scores=tuple(MethodScore(m, False, reason) for m in Method),
+        scores=tuple(MethodScore(m, False, reason, cause="error") for m in Method.all()),
         recorded_path=empty,
         marker_trail=empty,
         true_path=empty,
+        cause="error",
     )
 
 

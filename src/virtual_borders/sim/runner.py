@@ -129,7 +129,8 @@ class TrialResult:
     ``region_iou``: the IoU of the border's own region (``sim.metrics``), scored with the
     unchanged map when the trial failed; ``cause``: how it ended (only DONE with the right side
     is a success). ``cube_path`` (N, 4): t, x, y of the true cube (NaN while hidden) and 1.0
-    where the session was recording, at every camera frame, aligned with ``true_path``.
+    where the teacher was walking the border (its RECORD phase, blue), at every camera frame,
+    aligned with ``true_path``.
     ``true_path`` (N, 6): t, x, y, theta, v, omega of the true base at every camera frame;
     ``estimated_path`` (N, 4): t, x, y, theta of the estimate the session was given.
     ``variants``: the session's ``border_variants()`` (every border source x keep-off method from
@@ -267,7 +268,7 @@ def run_scenario(
             w0 = time.perf_counter()
             frame = sim.frame()
             w1 = time.perf_counter()
-            step = session.step(t, frame.estimate, frame.image)
+            step = session.step(t, frame.estimate, frame.observation)
             w2 = time.perf_counter()
             render_s += w1 - w0
             session_s += w2 - w1
@@ -277,7 +278,7 @@ def run_scenario(
             est = frame.estimate
             est_rows.append((t, est.x, est.y, est.theta))
             cx, cy = (math.nan, math.nan) if frame.cube is None else (frame.cube.x, frame.cube.y)
-            cube_rows.append((t, cx, cy, 1.0 if step.state is TeachingState.RECORD else 0.0))
+            cube_rows.append((t, cx, cy, 1.0 if frame.phase is TeacherPhase.RECORD else 0.0))
             for ev in step.events:
                 events.append(TimedEvent(ev.t, "session", ev.kind.value, ev.detail))
             for tt, what in teacher.log[teacher_logged:]:

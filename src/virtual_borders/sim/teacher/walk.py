@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...core.geometry import FloatArray, Pose2D
@@ -15,8 +17,9 @@ class WalkTeacher(Teacher):
     """Walks the border line at walking pace, waiting while the robot lags (more than
     ``lead_m`` from the cube's next position, or that position out of the robot's view); when
     the robot has stood still for ``stall_wait_s`` (it waits at an obstacle or cannot turn into
-    an acute corner) the person walks on 0.5 m along the border, which may free it, and waits
-    there. To close the loop the person walks on past the start until the robot stands on it."""
+    an acute corner, or the next stretch lies inside its stop distance) the person walks on 0.5 m
+    along the border, which may free it, waits again, and so on. To close the loop the person
+    walks on past the start until the robot stands on it."""
 
     style = TeacherStyle.WALK
     holds_on_free_floor = True
@@ -37,8 +40,13 @@ class WalkTeacher(Teacher):
         # A robot that stands still (it waits at an obstacle, or cannot turn into an acute
         # corner) gets the cube a little farther on, held where it sees it (``_advance`` clamps
         # it into the view), which turns it or frees it; then the person waits again.
-        if self._stall_since != self._still_since:
-            self._stall_since, self._stall_walked = self._still_since, 0.0
+        # Another 0.5 m for every further ``stall_wait_s`` the robot stays put: whatever holds it
+        # (a target inside its stop distance at a small border's corner), the person moves on.
+        epoch = self._still_since + self.config.stall_wait_s * math.floor(
+            (t - self._still_since) / self.config.stall_wait_s
+        )
+        if self._stall_since != epoch:
+            self._stall_since, self._stall_walked = epoch, 0.0
         if self._stall_walked + step_m > _STALL_EXTRA_M:
             return False
         self._stall_walked += step_m
