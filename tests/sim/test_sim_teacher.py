@@ -177,8 +177,9 @@ def test_walk_teacher_waits_for_a_robot_that_stands_still() -> None:
     assert max(cubes[:wait]) < teacher.config.lead_m + 0.06
     assert max(cubes) > teacher.config.lead_m + 0.1
     assert max(cubes) < teacher.config.lead_m + 0.5 + 0.06
-    # 0.5 m along the border after the stall, then the person waits again.
-    assert teacher._s_cube is not None and teacher._s_cube < s_frozen + 0.5 + 0.3
+    # 0.5 m along the border per stall_wait_s of stillness, never farther than lead + 0.5 m away.
+    stalls = math.floor(300 / 15 / teacher.config.stall_wait_s)
+    assert teacher._s_cube is not None and teacher._s_cube < s_frozen + 0.5 * stalls + 0.3
 
 
 def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:

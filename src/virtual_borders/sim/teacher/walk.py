@@ -18,7 +18,8 @@ class WalkTeacher(Teacher):
     ``lead_m`` from the cube's next position, or that position out of the robot's view); when
     the robot has stood still for ``stall_wait_s`` (it waits at an obstacle or cannot turn into
     an acute corner, or the next stretch lies inside its stop distance) the person walks on 0.5 m
-    along the border, which may free it, waits again, and so on. To close the loop the person
+    along the border, which may free it, waits again, and so on, never more than 0.5 m beyond the
+    lead distance from the robot. To close the loop the person
     walks on past the start until the robot stands on it."""
 
     style = TeacherStyle.WALK
@@ -47,7 +48,7 @@ class WalkTeacher(Teacher):
         )
         if self._stall_since != epoch:
             self._stall_since, self._stall_walked = epoch, 0.0
-        if self._stall_walked + step_m > _STALL_EXTRA_M:
+        if self._stall_walked + step_m > _STALL_EXTRA_M or gap > self.config.lead_m + _STALL_EXTRA_M:
             return False
         self._stall_walked += step_m
         return True
