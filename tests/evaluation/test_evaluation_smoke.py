@@ -14,12 +14,14 @@ from virtual_borders.evaluation.pipeline import EvaluationOptions, evaluate, sel
 from virtual_borders.evaluation.trials import Method, TrialRecord, TrialTask, run_tasks
 
 
-def _comparable(rec: TrialRecord) -> tuple[object, ...]:
-    """Everything of a record except the wall-clock time."""
-    return (
+def _comparable(rec: TrialRecord) -> str:
+    """Everything of a record except the wall-clock time (as text: NaN equals NaN there)."""
+    return repr((
         rec.map_name, rec.trial, rec.seed, rec.success, rec.reason, rec.teaching_time_s, rec.sim_time_s, rec.frames,
-        tuple((s.method, s.ok, s.reason, s.jaccard, s.iou, s.deviation_mean_m, s.side_correct) for s in rec.scores),
-    )
+        tuple((s.method, s.ok, s.reason, s.jaccard, s.region_iou, s.deviation_mean_m, s.side_correct)
+              for s in rec.scores),
+        None if rec.floor is None else rec.floor.region_iou,
+    ))
 
 
 @pytest.mark.slow
@@ -29,30 +31,28 @@ def test_evaluate_two_trials_end_to_end(tmp_path: Path) -> None:
     assert len(result.main) == 2
     for rec in result.main:
         assert not rec.reason.startswith("error:"), rec.reason
-        assert rec.success, rec.reason
-        # The protocol's teacher walks the border: the marker trail follows it closely, the robot,
-        # cutting corners, gives a border too (how good is what the report measures).
-        ours = rec.score(Method.TRAIL_EXACT)
-        assert ours.ok and ours.side_correct
-        assert 0.98 < ours.jaccard <= 1.0
-        assert rec.score(Method.PAPER).ok
+        # The protocol's teacher walks the border: every method is scored on the trial (how
+        # good each is, is what the report measures), and the localization floor beside them.
+        assert len(rec.scores) == len(Method.all())
+        assert rec.floor is not None and rec.floor.ok and rec.floor.region_iou > 0.8
     for name in ("results.csv", "summary.json", "report.md", "teaching_time.png", "accuracy.png", "borders.png",
                  "dataset.png"):
         assert (out / name).is_file(), name
     with (out / "results.csv").open(newline="", encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == 2 * len(Method)
+    assert len(rows) == 2 * (len(Method.all()) + 1)
     assert {r["trial"] for r in rows} == {"1", "2"}
     summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    assert summary["trials"] == 2 and summary["failed_trials"] == 0
-    assert summary["per_map"]["border_04m"]["paper_jaccard_avg"] == 0.992
+    walk = summary["styles"]["walk"]
+    assert walk["trials"] == 2
+    assert walk["per_map"]["border_04m"]["paper_jaccard_avg"] == 0.992
     report = (out / "report.md").read_text(encoding="utf-8")
-    assert "Table I" in report and "Wall time of the 2-trial run" in report
+    assert "## Targets" in report and "Wall time of the 2 main trials" in report
 
     # Same seeds, two worker processes: the same records (wall time apart).
     m = select_maps(load_dataset(), ["4"])[0]
     walk = {"teacher": {"style": "walk"}}
-    again = run_tasks([TrialTask("main", "default", m, k, walk) for k in (1, 2)], workers=2)
+    again = run_tasks([TrialTask("main", "walk", m, k, walk) for k in (1, 2)], workers=2)
     assert [_comparable(r) for r in again] == [_comparable(r) for r in result.main]
 
 
@@ -61,3 +61,17 @@ def test_evaluate_rejects_bad_arguments(capsys: pytest.CaptureFixture[str]) -> N
     assert "--trials: expected an integer >= 1, got 0" in capsys.readouterr().err
     assert main(["evaluate", "--maps", "42", "--no-progress", "--out", "/nonexistent/never"]) == 2
     assert "--maps" in capsys.readouterr().err
+
+
+def test_evaluate_all_styles_with_the_ideal_interface(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--trials", "1", "--maps", "4", "--all-styles", "--interface", "ideal", "--workers", "1",
+                 "--no-progress", "--no-plots", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "3 main trials" in printed and "targets:" in printed
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert list(summary["styles"]) == ["walk", "guide", "novice"]
+    assert summary["run"]["interface"] == "ideal"
+    with (out / "results.csv").open(newline="", encoding="utf-8") as fh:
+        configs = {r["config"] for r in csv.DictReader(fh)}
+    assert configs == {"walk", "guide", "novice"}

@@ -73,5 +73,5 @@ def test_region_iou_shows_failure_where_the_whole_map_jaccard_does_not() -> None
         else:
             # The working area's cells over all free cells: 1 m² of 24 m².
             assert unchanged == pytest.approx(1.0 / 24.0, rel=0.05)
-        shifted = apply_border(prior, Border.with_side(square + [0.5, 0.0], side))
+        shifted = apply_border(prior, Border.with_side(square + np.array([0.5, 0.0]), side))
         assert region_iou(prior, shifted, truth, side) == pytest.approx(1.0 / 3.0, rel=0.05)
