@@ -197,7 +197,7 @@ class DatasetMap:
     def scenario_doc(self, trial: int, overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:
         """The scenario document (as parsed from YAML) of trial ``trial`` (1-based), with
         ``overrides`` merged in section by section (e.g. ``{"noise": {"localization":
-        {"sigma_xy_m": 0.0}}}`` or ``{"perception": "ideal"}``)."""
+        {"sigma_xy_m": 0.0}}}`` or ``{"interface": "ideal"}``)."""
         t = self.trial(trial)
         doc: dict[str, Any] = {
             "name": f"{self.name}_t{t.index}",
