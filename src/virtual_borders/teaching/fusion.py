@@ -80,8 +80,23 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         k = lo + int(np.argmin(np.abs(th[lo : hi + 1] - half)))
         pivot = np.array([x[k], y[k]])
         near = float(point_segment_distances(pivot.reshape(1, 2), trail, closed=False)[0])
-        first = min(n - 1, int(np.searchsorted(trail_t, t[lo])))
-        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t[hi], side="right")) - 1))
+        # The turn itself, less ``turn_trim`` of the heading change at either end: the window
+        # also holds the drive onto the corner and away from it, when the cube was on the edges.
+        cum = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(th[lo : hi + 1])))])
+        t_on = t[lo + int(np.searchsorted(cum, config.turn_trim * cum[-1]))]
+        t_off = t[lo + min(len(cum) - 1, int(np.searchsorted(cum, (1.0 - config.turn_trim) * cum[-1])))]
+        first = min(n - 1, int(np.searchsorted(trail_t, t_on)))
+        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t_off, side="right")) - 1))
+        # The robot finishes turning a little after the cube finished its arc, or before: go on
+        # while the cube still moves round the pivot rather than away from it (leading along
+        # the next edge), within the window.
+        while last + 1 < n and trail_t[last + 1] <= t[hi]:
+            d = trail[last + 1] - trail[last]
+            r = trail[last] - pivot
+            r_len = float(np.hypot(*r))
+            if r_len == 0.0 or float(np.dot(d, r)) / r_len > abs(float(r[0] * d[1] - r[1] * d[0])) / r_len:
+                break
+            last += 1
         # The cube went round the robot: it stayed within reach, and its bearing from the pivot
         # turned with the robot (a person walking on along the next edge leaves it behind).
         rel = trail[first : last + 1] - pivot
@@ -121,8 +136,35 @@ def fuse_border_path(
     tt = np.asarray(trail_t, dtype=np.float64).reshape(-1)
     tr = np.asarray(track, dtype=np.float64).reshape(-1, 4)
     swings = find_swings(p, tt, tr, cfg)
-    if not swings:
-        return p.copy()
+    fused = _cut_swings(p, swings, cfg) if swings else p.copy()
+    return _end_where_the_robot_stopped(fused, tr, cfg)
+
+
+def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
+    """End the path where the robot stood when the recording ended, if the cube had passed there.
+
+    Either way of teaching ends with the robot on the border's start: led onto it, or following
+    a person who walked on past it. The cube is then still ahead of the robot (held past the last
+    corner, or carried along the first edge again); that tail is not border. It is cut at the
+    trail point nearest the robot's final position within the last ``search_m`` of the path, when
+    that point lies within ``end_snap_m`` of it (the robot's own position may be off the line:
+    a follower that cut the last corner)."""
+    if len(path) < 3 or len(track) == 0:
+        return path
+    end = track[-1, 1:3]
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    tail = np.arange(int(np.searchsorted(s, s[-1] - cfg.search_m)), len(path))
+    d = np.hypot(*(path[tail] - end).T)
+    k = int(tail[int(np.argmin(d))])
+    if float(d.min()) > cfg.end_snap_m:
+        return path
+    out: FloatArray = path[: k + 1].copy()
+    return out
+
+
+def _cut_swings(p: FloatArray, swings: list[Swing], cfg: FusionConfig) -> FloatArray:
+    """The trail ``p`` with each led corner cut out and replaced by the robot's pivot."""
     seg = np.hypot(*np.diff(p, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
     out: list[FloatArray] = []
