@@ -58,6 +58,11 @@ def _section_intro(by_style: Mapping[str, Sequence[TrialRecord]], run: Mapping[s
             f"worker processes on {run.get('cpu_count', '?')} CPUs ({run.get('simulated_s', math.nan):.0f} simulated "
             f"seconds, {run.get('real_time_factor', math.nan):.1f}x real time per worker); the pace sweep and other "
             f"studies took {run.get('extra_wall_time_s', 0):.0f} s more.\n")
+        load = run.get("load_average")
+        if load and all(x is not None for x in load):
+            out.append(f"The machine's 1-minute load average was {load[0]:.1f} at the start and {load[1]:.1f} at the "
+                       f"end of the main trials ({run.get('cpu_count', '?')} CPUs): a load above the CPU count slows "
+                       "every worker and every wall-time and speed figure above by about load / CPUs.\n")
     out.append(f"*Default* = `{OUR_METHOD.value}`, what a user gets with the default settings (the targets are "
                f"for it). *Paper* = `{PAPER_METHOD.value}`, the paper's robot path with its keep-off rule. All "
                "border source x keep-off combinations are built from the *same* recording of each trial, so "

@@ -113,6 +113,14 @@ def _with_overrides(tasks: list[TrialTask], overrides: Mapping[str, Any]) -> lis
     return [dataclasses.replace(t, overrides=deep_merge(overrides, t.overrides)) for t in tasks]
 
 
+def _load_average() -> float | None:
+    """The 1-minute load average (None where the system has none)."""
+    try:
+        return round(os.getloadavg()[0], 1)
+    except (AttributeError, OSError):
+        return None
+
+
 def _environment() -> dict[str, str]:
     import cv2
     import numpy as np
@@ -148,9 +156,11 @@ def evaluate(
         base = deep_merge({"teacher": {"style": style.value}}, options.overrides)
         tasks += [dataclasses.replace(t, config=style.value)
                   for t in _with_overrides(main_tasks(chosen, options.trials), base)]
+    load0 = _load_average()
     t0 = clock()
     records = run_tasks(tasks, workers=workers, progress=options.progress, description="main trials")
     main_wall = clock() - t0
+    load1 = _load_average()
     known = records_by_key(tasks, records)
     by_style: dict[str, list[TrialRecord]] = {s.value: [] for s in options.styles}
     for rec in records:
@@ -188,6 +198,8 @@ def evaluate(
         "extra_wall_time_s": round(extra_wall, 1),
         "workers": workers,
         "cpu_count": os.cpu_count(),
+        # Other processes' load changes every wall time and speed figure: it is recorded.
+        "load_average": [load0, load1],
         "interface": str(options.overrides.get("interface", "markers")),
         "teacher_styles": [s.value for s in options.styles],
         "simulated_s": round(simulated, 1),
