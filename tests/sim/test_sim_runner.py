@@ -112,9 +112,12 @@ def test_teacher_leaving_the_view_stops_the_robot() -> None:
 
 def test_collision_is_a_failure_with_the_reason() -> None:
     # The border runs through the desk along the lab's top wall; the desk does not hide the cube
-    # (held up above it, occlusion off), so the robot follows it into the desk.
+    # (held up above it, occlusion off), and the teaching believes the robot far thinner than it
+    # is (its obstacle guard keeps only that disc off the desk), so the robot follows it into it.
     border = [[1.0, 2.3], [2.0, 2.3], [2.0, 3.2], [1.0, 3.2]]
-    r = run_scenario(_scenario(border=border, start_pose=[0.9, 1.6, 0.0], camera={"occlusion_height_m": 0.0}))
+    thin = {"controller": {"robot_radius_m": 0.01, "obstacle_margin_m": 0.0}}
+    r = run_scenario(_scenario(border=border, start_pose=[0.9, 1.6, 0.0], camera={"occlusion_height_m": 0.0},
+                               teaching=thin))
     assert not r.success
     assert r.reason.startswith("collision at")
     assert any(e.kind == "collision" for e in r.events)
