@@ -20,8 +20,10 @@ cuts inside the corner, away from the trail.
 
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
-pivot, to the first trail point after the turn. The held cube past the corner and the arc round
-the robot, the lobe, fall into the cut.
+pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
+past the corner and the arc round the robot, the lobe, fall into the cut. The path's tail, where
+the cube was still ahead of the robot when the recording ended, is cut where the path passes
+nearest to the robot's final position.
 
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
@@ -90,8 +92,9 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         # The robot finishes turning a little after the cube finished its arc, or before: go on
         # while the cube still moves round the pivot rather than away from it (leading along
         # the next edge), within the window.
-        while last + 1 < n and trail_t[last + 1] <= t[hi]:
-            d = trail[last + 1] - trail[last]
+        step = 3  # compare over a few trail points: one 1.25 cm step is mostly noise
+        while last + step < n and trail_t[last + step] <= t[hi]:
+            d = trail[last + step] - trail[last]
             r = trail[last] - pivot
             r_len = float(np.hypot(*r))
             if r_len == 0.0 or float(np.dot(d, r)) / r_len > abs(float(r[0] * d[1] - r[1] * d[0])) / r_len:
@@ -154,12 +157,19 @@ def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: Fusio
     end = track[-1, 1:3]
     seg = np.hypot(*np.diff(path, axis=0).T)
     s = np.concatenate([[0.0], np.cumsum(seg)])
-    tail = np.arange(int(np.searchsorted(s, s[-1] - cfg.search_m)), len(path))
-    d = np.hypot(*(path[tail] - end).T)
-    k = int(tail[int(np.argmin(d))])
-    if float(d.min()) > cfg.end_snap_m:
+    first = max(0, int(np.searchsorted(s, s[-1] - cfg.search_m)) - 1)
+    # The nearest point on the tail's segments (a cut corner's pivot-to-trail segment may pass
+    # right by the robot with no trail point near it).
+    a, b = path[first:-1], path[first + 1 :]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    f = np.clip(np.einsum("ij,ij->i", end - a, ab) / den, 0.0, 1.0)
+    near = a + f[:, None] * ab
+    d = np.hypot(*(near - end).T)
+    k = int(np.argmin(d))
+    if float(d[k]) > cfg.end_snap_m:
         return path
-    out: FloatArray = path[: k + 1].copy()
+    out: FloatArray = np.vstack([path[: first + k + 1], near[k].reshape(1, 2)])
     return out
 
 
