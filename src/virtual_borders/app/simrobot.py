@@ -24,7 +24,7 @@ from typing import Any
 from ..core.geometry import Pose2D
 from ..sim.scenario import Scenario
 from ..sim.stepper import SteppedSimulation
-from .service import ServiceConfig, TeachingService, marker_interface_factory
+from .service import ServiceConfig, TeachingService
 
 FrameCallback = Callable[[float, Pose2D, Any], None]
 
@@ -64,7 +64,7 @@ class SimRobot:
             auto_save=output is not None,
             output_arg="argument --out",
         )
-        factory = interface_factory or marker_interface_factory(self.sim.marker_config)
+        factory = interface_factory or self._scenario_interface
         self.service = TeachingService(config, factory)
         with self.lock:
             self.service.set_prior(self.sim.prior, prior_path)
@@ -75,6 +75,14 @@ class SimRobot:
         self.frames = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+
+    def _scenario_interface(self, intrinsics: Any, mount: Any) -> Any:
+        """The scenario's interface (``interface:``), built by name, as the runner builds it."""
+        from ..interfaces.registry import InterfaceContext
+
+        sim = self.sim
+        context = InterfaceContext(intrinsics, mount, markers=sim.marker_config, seed=sim.seed)
+        return sim.interface_spec.factory(context)
 
     def start(self) -> None:
         self._thread = threading.Thread(target=self._run_safely, name="vborders-simrobot", daemon=True)
@@ -111,7 +119,7 @@ class SimRobot:
             if sim.camera_due():
                 frame = sim.frame()
                 with self.lock:
-                    result = service.on_frame(t, frame.image, frame.estimate)
+                    result = service.on_frame(t, frame.observation, frame.estimate)
                     if self.on_frame is not None:
                         self.on_frame(t, frame.estimate, frame.image)
                 self.frames += 1

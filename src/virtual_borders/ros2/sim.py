@@ -228,7 +228,7 @@ class SimBridge2:
             self._amcl_pub.publish(amcl)
 
     def _publish_frame(self, frame: CameraFrame, stamp: Any) -> None:
-        image = frame.image if self._encoding is Encoding.MONO8 else as_bgr(frame.image)
+        image = frame.rendered_image if self._encoding is Encoding.MONO8 else as_bgr(frame.rendered_image)
         self._image_pub.publish(fill_image_msg2(self._Image(), image, self._encoding, CAMERA_FRAME, stamp))
         self._info_pub.publish(fill_camera_info2(self._CameraInfo(), self.sim.intrinsics, CAMERA_FRAME, stamp))
         if frame.phase is not self._phase:
@@ -243,7 +243,7 @@ def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
     from ..sim.scenario import load_scenario
 
     scenario = load_scenario(options.scenario)
-    sim = SteppedSimulation(scenario, seed=options.seed)
+    sim = SteppedSimulation(scenario, seed=options.seed, render=True)
     rclpy = init_rclpy(ros_args)
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
