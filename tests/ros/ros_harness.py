@@ -36,7 +36,7 @@ def require_ros() -> None:
             missing.append(f"the {tool} command")
     if not missing:
         return
-    why = "ROS 1 is not installed (" + ", ".join(missing) + "); see DESIGN 3.6 / .ci/run"
+    why = "ROS 1 is not installed (" + ", ".join(missing) + "); see the README's ROS 1 section and .ci/run"
     if os.environ.get("CI", "").lower() == "true":
         pytest.fail("CI=true but " + why)
     pytest.skip(why)

@@ -73,7 +73,7 @@ def ros_or_skip() -> None:
     except ImportError:
         if os.environ.get("CI", "").lower() == "true":
             pytest.fail("CI=true but rospy is not importable: install the Debian ROS packages (.ci/run)")
-        pytest.skip("rospy is not installed (Debian: python3-rospy, see DESIGN 3.6)")
+        pytest.skip("rospy is not installed (Debian: python3-rospy, see the README's ROS 1 section)")
 
 
 # --- rotations -------------------------------------------------------------------------------

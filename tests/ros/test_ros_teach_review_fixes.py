@@ -29,6 +29,9 @@ class FakeInterface:
         events = tuple(Event(k, t, "test") for k in kinds)
         return InterfaceOutput(events, None if target is None else Target(np.array(target), 1.0))
 
+    def reset(self) -> None:
+        pass
+
 
 def make_core(params: dict[str, Any]) -> TeachCore:
     return TeachCore(teach_params(params.get), lambda i, m: FakeInterface())

@@ -150,7 +150,7 @@ def import_rospy() -> Any:
     except ImportError:
         raise ConfigError(
             "rospy is not importable: install Debian's ROS 1 packages (python3-rospy python3-tf2-ros "
-            "python3-std-srvs …, see DESIGN 3.6) and use a venv made with --system-site-packages"
+            "python3-std-srvs …, see the README's ROS 1 section) and use a venv made with --system-site-packages"
         ) from None
     return rospy
 
@@ -159,6 +159,9 @@ class TeachNode:
     """The rospy side of the teaching node; all logic is in ``TeachCore``."""
 
     def __init__(self, params: TeachParams, web: Any = None) -> None:
+        # Once shutdown began, only zero Twists go out: a frame still in the callback queue must
+        # not move the robot again after the stop.
+        self._shutting_down = False
         import rospy
         import tf2_ros
         from geometry_msgs.msg import Twist
@@ -411,6 +414,7 @@ class TeachNode:
     def _on_shutdown(self) -> None:
         self._wake.set()
         with self._lock:
+            self._shutting_down = True
             command = self.core.shutdown_command()
         if command is not None:
             # The publisher may already be closed this late; there is nothing else to try then.
@@ -476,6 +480,8 @@ class TeachNode:
     # ------------------------------------------------------------- outputs
 
     def _send(self, command: VelocityCommand) -> None:
+        if self._shutting_down and not command.is_zero:
+            return
         self._cmd_pub.publish(fill_twist(self._Twist(), command.v, command.omega))
 
     def _publish_frame_result(self, result: FrameResult) -> None:
