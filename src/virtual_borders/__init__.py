@@ -15,6 +15,15 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "Border": "core.border",
     "KeepOffSide": "core.border",
+    "Wall": "core.kinds.wall",
+    "make_wall": "core.kinds.wall",
+    "Split": "core.kinds.split",
+    "make_split": "core.kinds.split",
+    "Zone": "core.kinds.zone",
+    "SpeedLimit": "core.kinds.zone",
+    "TaughtBorder": "core.kinds",
+    "kind_names": "core.kinds",
+    "spec_of": "core.kinds",
     "apply_border": "core.fusion",
     "apply_borders": "core.fusion",
     "virtual_mask": "core.fusion",
@@ -56,6 +65,10 @@ if TYPE_CHECKING:
     from .core.fusion import apply_border, apply_borders, virtual_mask
     from .core.geometry import Pose2D, point_in_polygon, points_in_polygon
     from .core.grid import FREE, OCCUPIED, UNKNOWN, OccupancyGrid
+    from .core.kinds import TaughtBorder, kind_names, spec_of
+    from .core.kinds.split import Split, make_split
+    from .core.kinds.wall import Wall, make_wall
+    from .core.kinds.zone import SpeedLimit, Zone
     from .core.metrics import border_deviation, iou, jaccard
     from .core.raster import rasterize
     from .errors import (

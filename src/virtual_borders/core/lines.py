@@ -25,13 +25,10 @@ from scipy import ndimage
 
 from ..errors import BorderError
 from .geometry import FloatArray, as_points
-from .grid import OccupancyGrid
+from .grid import OCCUPIED_THRESHOLD, OccupancyGrid
 
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
-
-# A cell at or above this value is an obstacle (nav2's default lethal threshold, 0.65 of 100).
-OBSTACLE_THRESHOLD = 65
 
 # Candidate cells are widened by this many cells before the exact per-cell test, so that float
 # rounding in the candidate bounds can never drop a cell the exact test would keep.
@@ -185,7 +182,7 @@ class Extension:
 
 
 def extend_ends(
-    grid: OccupancyGrid, polyline: ArrayLike, max_m: float, threshold: int = OBSTACLE_THRESHOLD
+    grid: OccupancyGrid, polyline: ArrayLike, max_m: float, threshold: int = OCCUPIED_THRESHOLD
 ) -> tuple[FloatArray, Extension]:
     """The polyline with each end extended along its end direction (the last segment's, pointing
     outwards) to the first obstacle cell (value >= ``threshold``) the ray enters, at most
@@ -250,7 +247,7 @@ def _ray_to_obstacle(
 # Splits.
 
 
-def passable_cells(grid: OccupancyGrid, threshold: int = OBSTACLE_THRESHOLD) -> BoolArray:
+def passable_cells(grid: OccupancyGrid, threshold: int = OCCUPIED_THRESHOLD) -> BoolArray:
     """Cells a split's fill may enter: known (>= 0) and below the obstacle threshold."""
     d = grid.data
     return (d >= 0) & (d < threshold)
@@ -261,7 +258,7 @@ def split_region(
     polyline: ArrayLike,
     seed: ArrayLike,
     connectivity: int = 4,
-    threshold: int = OBSTACLE_THRESHOLD,
+    threshold: int = OCCUPIED_THRESHOLD,
 ) -> BoolArray:
     """Boolean mask (H, W) of the cells reachable from ``seed`` (map frame) over passable cells
     (see ``passable_cells``) without entering the polyline's supercover (``line_cells``), moving

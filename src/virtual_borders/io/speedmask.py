@@ -28,13 +28,13 @@ import os
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import Enum
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..core.grid import OccupancyGrid
+from ..core.kinds.zone import SpeedLimit, SpeedUnit
 from ..errors import BorderError, ConfigError
 from .atomic import atomic_write_text
 from .mapfile import MapMode, PathLike, save_map
@@ -51,38 +51,6 @@ ABSOLUTE_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 MAX_MASK_VALUE = 100
 
 _FRAME = re.compile(r"[^/\s]\S*")
-_LIMIT = re.compile(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(%|m/s)\s*")
-
-
-class SpeedUnit(Enum):
-    PERCENT = "%"
-    MPS = "m/s"
-
-
-@dataclass(frozen=True)
-class SpeedLimit:
-    """A speed limit: ``value`` percent of the robot's maximum speed, or ``value`` m/s."""
-
-    value: float
-    unit: SpeedUnit
-
-    def __post_init__(self) -> None:
-        v = self.value
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise BorderError(f"speed limit: expected a number > 0, got {v!r}")
-        if self.unit is SpeedUnit.PERCENT and v > 100:
-            raise BorderError(f"speed limit: expected a percentage in (0, 100], got {v:g}%")
-
-    @classmethod
-    def parse(cls, text: str) -> SpeedLimit:
-        """'30%' or '0.3m/s' (spaces allowed)."""
-        m = _LIMIT.fullmatch(text) if isinstance(text, str) else None
-        if m is None:
-            raise BorderError(f"speed limit: expected a percentage such as 30% or a speed such as 0.3m/s, got {text!r}")
-        return cls(float(m.group(1)), SpeedUnit(m.group(2)))
-
-    def __str__(self) -> str:
-        return f"{self.value:g}{self.unit.value}"
 
 
 @dataclass(frozen=True)

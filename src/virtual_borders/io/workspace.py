@@ -8,6 +8,13 @@ scheme, beside the posterior ``<stem>.yaml``::
     <stem>.borders.json               the registry: the source of truth
     <stem>_keepout.yaml / .pgm        the Nav2 keepout mask (override: ``keepout=``, recorded)
     <stem>_keepout_params.yaml        the filter servers' parameters for that mask
+    <stem>_speed.yaml / .png          the Nav2 speed filter mask, only while an enabled speed zone
+                                      exists (override: ``speed=``, recorded)
+    <stem>_speed_params.yaml          the speed filter servers' parameters for that mask
+
+When the last enabled speed zone goes (removed, disabled, undone), the speed mask and its
+parameters leave the registry's outputs and the files the previous save wrote are deleted in the
+same transaction: a stale mask left on disk would keep slowing the robot down.
 
 Every save is one transaction, serialised by an exclusive lock on ``a hidden ``.<stem>.borders.json.lock````:
 
@@ -40,6 +47,7 @@ from typing import Any
 
 from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
 from ..core.kinds import TaughtBorder
+from ..core.kinds.zone import speed_zones
 from ..errors import OutputError, RegistryError, VirtualBordersError
 from .mapfile import MapMode, encode_map, load_map, read_map_yaml
 from .nav2 import keepout_filter_params, keepout_mask
@@ -53,6 +61,7 @@ from .registry import (
     registry_to_json,
     same_file,
 )
+from .speedmask import speed_filter_params, speed_mask
 
 # A second writer waits this long for the lock, then fails naming the holder (s).
 LOCK_TIMEOUT_S = 10.0
@@ -65,23 +74,28 @@ Edit = Callable[[Registry], Registry]
 @dataclass(frozen=True)
 class BundlePaths:
     """Where a bundle's files go. Built from the posterior's YAML path by the naming scheme;
-    ``keepout`` may be overridden (the registry records the override)."""
+    ``keepout`` and ``speed`` may be overridden (the registry records the overrides)."""
 
     posterior: Path
     registry: Path
     keepout: Path
     keepout_params: Path
+    speed: Path
+    speed_params: Path
 
     @classmethod
-    def for_posterior(cls, posterior: Path, keepout: Path | None = None) -> BundlePaths:
+    def for_posterior(cls, posterior: Path, keepout: Path | None = None, speed: Path | None = None) -> BundlePaths:
         posterior = Path(posterior).expanduser()
         default = posterior.with_name(posterior.stem + "_keepout.yaml")
         mask = Path(keepout).expanduser() if keepout is not None else default
+        smask = Path(speed).expanduser() if speed is not None else posterior.with_name(posterior.stem + "_speed.yaml")
         return cls(
             posterior=posterior,
             registry=registry_path_for(posterior),
             keepout=mask,
             keepout_params=mask.with_name(mask.stem + "_params.yaml"),
+            speed=smask,
+            speed_params=smask.with_name(smask.stem + "_params.yaml"),
         )
 
     @property
@@ -93,9 +107,20 @@ class BundlePaths:
     def journal(self) -> Path:
         return self.registry.with_name("." + self.registry.name + _JOURNAL_SUFFIX)
 
-    def outputs(self) -> dict[str, Path]:
-        """The output roles the registry records (relative to the registry's folder on disk)."""
-        return {"posterior": self.posterior, "keepout_mask": self.keepout, "keepout_params": self.keepout_params}
+    def outputs(self, speed: bool = False) -> dict[str, Path]:
+        """The output roles the registry records (relative to the registry's folder on disk);
+        ``speed``: the speed mask's too (written only while an enabled speed zone exists)."""
+        roles = {"posterior": self.posterior, "keepout_mask": self.keepout, "keepout_params": self.keepout_params}
+        if speed:
+            roles.update({"speed_mask": self.speed, "speed_params": self.speed_params})
+        return roles
+
+    def checked(self, arg: str, keepout_arg: str = "", speed_arg: str = "") -> dict[str, Path | None]:
+        """Every output with the argument that names it, for ``check_outputs``."""
+        mask_arg = keepout_arg or f"{arg} (its keepout mask)"
+        speed_arg = speed_arg or f"{arg} (its speed mask)"
+        return {arg: self.posterior, mask_arg: self.keepout, f"{mask_arg} (its filter parameters)": self.keepout_params,
+                speed_arg: self.speed, f"{speed_arg} (its filter parameters)": self.speed_params}
 
 
 def posterior_mode(prior_mode: MapMode, borders: tuple[TaughtBorder, ...]) -> MapMode:
@@ -172,10 +197,11 @@ def _fsync_dir(folder: Path) -> None:
             os.close(fd)
 
 
-def write_transaction(files: list[tuple[Path, bytes]], journal: Path) -> None:
+def write_transaction(files: list[tuple[Path, bytes]], journal: Path, remove: tuple[Path, ...] = ()) -> None:
     """Write ``files`` (in order; the last one is the commit point, the registry) so that either
-    all of them or none are replaced. Raises OutputError before any rename if anything cannot be
-    written."""
+    all of them or none are replaced, then delete the files ``remove`` names (outputs the new
+    registry no longer records; the journal names them, so a kill cannot leave them behind).
+    Raises OutputError before any rename if anything cannot be written."""
     written: list[tuple[Path, Path]] = []
     mode = 0o666 & ~_umask()
     try:
@@ -200,7 +226,7 @@ def write_transaction(files: list[tuple[Path, bytes]], journal: Path) -> None:
                     tmp.unlink()
                 raise OutputError(f"{final}: cannot write ({exc.strerror or exc}); nothing written") from None
             written.append((tmp, final))
-        doc = {"renames": [[str(t), str(f)] for t, f in written]}
+        doc = {"renames": [[str(t), str(f)] for t, f in written], "removes": [str(f) for f in remove]}
         try:
             fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, mode)
             try:
@@ -228,11 +254,12 @@ def _roll_forward(journal: Path) -> bool:
     try:
         doc = json.loads(journal.read_text(encoding="utf-8"))
         renames = [(Path(t), Path(f)) for t, f in doc["renames"]]
+        removes = [Path(f) for f in doc.get("removes", ())]
     except FileNotFoundError:
         return False
     except (OSError, ValueError, KeyError, TypeError):
         # A journal that was not completely written: its renames never started.
-        renames = []
+        renames, removes = [], []
         for t in journal.parent.glob(f".*{_TMP_TAG}"):
             with contextlib.suppress(OSError):
                 t.unlink()
@@ -242,7 +269,10 @@ def _roll_forward(journal: Path) -> bool:
                 os.replace(tmp, final)
             except OSError as exc:
                 raise OutputError(f"{final}: cannot rename into place ({exc.strerror or exc})") from None
-    for folder in {f.parent for _, f in renames}:
+    for gone in removes:
+        with contextlib.suppress(FileNotFoundError):
+            gone.unlink()
+    for folder in {f.parent for _, f in renames} | {f.parent for f in removes}:
         _fsync_dir(folder)
     journal.unlink()
     _fsync_dir(journal.parent)
@@ -280,9 +310,9 @@ def _remove_leftovers(paths: BundlePaths) -> list[Path]:
 def _all_files(paths: BundlePaths) -> list[Path]:
     """Every output file the bundle may have (both image formats)."""
     out = []
-    for yaml_path in (paths.posterior, paths.keepout):
+    for yaml_path in (paths.posterior, paths.keepout, paths.speed):
         out += [yaml_path, *(yaml_path.with_suffix(s) for s in (".pgm", ".png", ".bmp"))]
-    out.append(paths.keepout_params)
+    out += [paths.keepout_params, paths.speed_params]
     return out
 
 
@@ -333,10 +363,12 @@ class Workspace:
         out: Path | None = None,
         *,
         keepout: Path | None = None,
+        speed: Path | None = None,
         autosave: bool = True,
         lock_timeout_s: float = LOCK_TIMEOUT_S,
         arg: str = "argument --out",
         keepout_arg: str = "",
+        speed_arg: str = "",
     ) -> Workspace:
         """Open a taught map.
 
@@ -349,15 +381,15 @@ class Workspace:
             reg_path = registry_path_for(map_yaml)
             if not reg_path.exists():
                 raise RegistryError(f"{reg_path}: no registry beside {map_yaml} (was it written by vborders?)")
-            paths = BundlePaths.for_posterior(map_yaml, keepout)
+            paths = BundlePaths.for_posterior(map_yaml, keepout, speed)
             registry = _read_registry(paths, lock_timeout_s)
             prior_path = registry.prior
-            paths = cls._recorded_paths(paths, registry, keepout)
+            paths = cls._recorded_paths(paths, registry, keepout, speed)
         else:
             out = Path(out).expanduser()
             if same_file(out, map_yaml):
                 raise RegistryError(f"{arg}: {out} is the prior map; the prior is never overwritten")
-            paths = BundlePaths.for_posterior(out, keepout)
+            paths = BundlePaths.for_posterior(out, keepout, speed)
             prior_path = map_yaml
             if paths.registry.exists():
                 registry = _read_registry(paths, lock_timeout_s)
@@ -366,12 +398,10 @@ class Workspace:
                         f"{paths.registry}: belongs to prior {registry.prior}, not {map_yaml}; "
                         f"choose another {arg.split()[-1]}"
                     )
-                paths = cls._recorded_paths(paths, registry, keepout)
+                paths = cls._recorded_paths(paths, registry, keepout, speed)
             else:
                 registry = Registry(prior=map_yaml.resolve())
-        mask_arg = keepout_arg or f"{arg} (its keepout mask)"
-        check_outputs(prior_path, {arg: paths.posterior, mask_arg: paths.keepout,
-                                   f"{mask_arg} (its filter parameters)": paths.keepout_params})
+        check_outputs(prior_path, paths.checked(arg, keepout_arg, speed_arg))
         prior = load_map(prior_path)
         ws = cls(prior, prior_path, paths, registry, autosave=autosave,
                  prior_mode=read_map_yaml(prior_path).mode, frame_id=registry.frame_id,
@@ -414,18 +444,22 @@ class Workspace:
                 outputs=loaded.outputs, notes=loaded.notes,
             )
         if prior_path is not None and paths is not None:
-            check_outputs(prior_path, {arg: paths.posterior, f"{arg} (its keepout mask)": paths.keepout,
-                                       f"{arg} (its mask parameters)": paths.keepout_params})
+            check_outputs(prior_path, paths.checked(arg))
         mode = read_map_yaml(prior_path).mode if prior_path is not None else MapMode.TRINARY
         return cls(prior, prior_path, paths, registry, autosave=autosave, prior_mode=mode, frame_id=frame_id)
 
     @staticmethod
-    def _recorded_paths(paths: BundlePaths, registry: Registry, keepout: Path | None) -> BundlePaths:
-        """An explicit keepout override recorded in the registry is used again when not given."""
+    def _recorded_paths(
+        paths: BundlePaths, registry: Registry, keepout: Path | None, speed: Path | None = None
+    ) -> BundlePaths:
+        """Explicit mask overrides recorded in the registry are used again when not given."""
         recorded = registry.outputs.get("keepout_mask")
+        recorded_speed = registry.outputs.get("speed_mask")
         if keepout is None and recorded:
-            return BundlePaths.for_posterior(paths.posterior, paths.registry.parent / recorded)
-        return paths
+            keepout = paths.registry.parent / recorded
+        if speed is None and recorded_speed:
+            speed = paths.registry.parent / recorded_speed
+        return BundlePaths.for_posterior(paths.posterior, keepout, speed)
 
     def _check_identity(self) -> None:
         expected = self._base.prior_identity
@@ -578,7 +612,7 @@ class Workspace:
                         ) from None
                     self._base, self._registry, self._posterior = disk, merged, None
             files = self._encode(paths)
-            write_transaction(files, paths.journal)
+            write_transaction(files, paths.journal, self._stale_outputs(paths, files))
         self._base = self._registry = self._saved
         self._pending = []
         return tuple(f for f, _ in files)
@@ -604,8 +638,15 @@ class Workspace:
         files += list(encode_map(keepout_mask(self.prior, reg.borders), paths.keepout, mode=MapMode.TRINARY))
         params = keepout_filter_params(paths.keepout.resolve(), frame_id=self.frame_id)
         files.append((paths.keepout_params, params.encode("utf-8")))
+        zones = speed_zones(self.prior, reg.borders)
+        if zones:
+            # Refused here (mixed % and m/s, a limit below the mask's step) before anything is written.
+            mask, encoding = speed_mask(self.prior, zones)
+            files += list(encode_map(mask, paths.speed, mode=MapMode.SCALE))
+            sparams = speed_filter_params(paths.speed.resolve(), encoding, frame_id=self.frame_id)
+            files.append((paths.speed_params, sparams.encode("utf-8")))
         folder = paths.registry.resolve().parent
-        outputs = {role: os.path.relpath(p.resolve(), folder) for role, p in paths.outputs().items()}
+        outputs = {role: os.path.relpath(p.resolve(), folder) for role, p in paths.outputs(bool(zones)).items()}
         checksums = {os.path.relpath(Path(f).resolve(), folder): hashlib.sha256(d).hexdigest() for f, d in files}
         saved = dataclasses.replace(
             reg,
@@ -620,6 +661,18 @@ class Workspace:
         self._saved = saved
         self._posterior = posterior
         return files
+
+    def _stale_outputs(self, paths: BundlePaths, files: list[tuple[Path, bytes]]) -> tuple[Path, ...]:
+        """Speed mask files the previous save wrote that this one does not (no zone is left)."""
+        sums = self._base.extra.get("checksums")
+        if not isinstance(sums, dict):
+            return ()
+        folder = paths.registry.resolve().parent
+        written = {Path(f).resolve() for f, _ in files}
+        speed_files = {p.resolve() for p in (paths.speed, paths.speed_params)}
+        speed_files |= {paths.speed.with_suffix(s).resolve() for s in (".pgm", ".png", ".bmp")}
+        old = {(folder / rel).resolve() for rel in sums}
+        return tuple(sorted((old & speed_files) - written))
 
     def _check_outputs(self) -> list[str]:
         """Outputs whose content is not what the registry last wrote (a kill, a hand edit)."""

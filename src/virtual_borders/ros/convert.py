@@ -400,6 +400,7 @@ KEEP_OFF_INSIDE_RGBA = (0.9, 0.1, 0.1, 1.0)
 KEEP_OFF_OUTSIDE_RGBA = (0.1, 0.3, 0.9, 1.0)
 RECORDING_RGBA = (1.0, 0.85, 0.0, 1.0)
 SEED_RGBA = (0.9, 0.0, 0.9, 1.0)
+SPEED_ZONE_RGBA = (1.0, 0.55, 0.0, 1.0)
 
 
 def border_marker_specs(
@@ -408,17 +409,22 @@ def border_marker_specs(
     seed: FloatArray | None = None,
     line_width: float = 0.03,
 ) -> list[MarkerSpec]:
-    """Markers for the stored borders (closed LINE_STRIPs, red when the inside is kept off, blue
-    when the outside is), the path being recorded (an open yellow LINE_STRIP) and the keep-off
-    seed (a sphere). Each border is a ``core.border.Border``."""
-    from ..core.border import KeepOffSide
+    """Markers for the stored borders, every kind through its ``Drawing``: outlines as LINE_STRIPs
+    (closed rings closed again), red when a side or a line is kept off, blue when the outside is,
+    orange for speed zones, a wall at its width; the path being recorded (an open yellow
+    LINE_STRIP) and the keep-off seed (a sphere)."""
+    from ..core.kinds import spec_of
 
     specs: list[MarkerSpec] = []
     for i, b in enumerate(borders):
-        ring = np.vstack([b.polygon, b.polygon[:1]])
-        rgba = KEEP_OFF_INSIDE_RGBA if b.side is KeepOffSide.INSIDE else KEEP_OFF_OUTSIDE_RGBA
-        specs.append(MarkerSpec("borders", i, MarkerShape.LINE_STRIP, ring, rgba, line_width))
-        specs.append(MarkerSpec("border_seeds", i, MarkerShape.SPHERE, np.asarray(b.seed).reshape(1, 2), rgba, 0.08))
+        d = spec_of(b).drawing(b)
+        rgba = {"outside": KEEP_OFF_OUTSIDE_RGBA, "none": SPEED_ZONE_RGBA}.get(d.keep_off, KEEP_OFF_INSIDE_RGBA)
+        for j, (line, closed) in enumerate(d.outlines):
+            pts = np.vstack([line, line[:1]]) if closed else line
+            specs.append(MarkerSpec("borders", i + j * len(borders), MarkerShape.LINE_STRIP, pts, rgba,
+                                    max(line_width, d.width)))
+        if d.seed is not None:
+            specs.append(MarkerSpec("border_seeds", i, MarkerShape.SPHERE, d.seed.reshape(1, 2), rgba, 0.08))
     if recording is not None and len(recording) >= 2:
         pts = np.asarray(recording, dtype=np.float64).reshape(-1, 2)
         specs.append(MarkerSpec("recording", 0, MarkerShape.LINE_STRIP, pts, RECORDING_RGBA, line_width))

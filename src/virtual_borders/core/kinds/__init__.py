@@ -4,7 +4,7 @@ A kind is a model class (a frozen dataclass with ``kind``, ``id``, ``value``, ``
 ``KindSpec`` that tells fusion which cells it keeps off, tells the registry how to write and read
 it, and gives front ends layer-neutral drawing primitives. Fusion, the registry, the Nav2 export,
 the ROS markers and the web page dispatch through ``spec_of``; a new kind is one module here
-(its model and spec) plus its tests, and one line in ``_KINDS``.
+(its model and spec) plus its tests, and one entry in ``_kinds()``.
 """
 
 from __future__ import annotations
@@ -51,9 +51,11 @@ class Drawing:
     """How to draw a border, in map-frame metres, without importing its kind.
 
     ``outlines``: polylines (N, 2) with a flag, True when closed. ``fills``: closed rings (N, 2)
-    whose even-odd interior is the kept-off area (empty when the kept-off area is "everything
-    outside", see ``keep_off``). ``keep_off``: "inside", "outside" or "line"; ``seed``: the
-    keep-off point when the kind has one. ``width``: the line width of a wall (m), else 0."""
+    whose even-odd interior is the kind's area (kept off, or speed-limited for a zone). ``keep_off``:
+    "inside" or "outside" (a polygon), "line" (a wall: the band of ``width`` around the line),
+    "seed" (a split: the side of the line the seed lies on; the region needs the map, so it is not
+    in ``fills``) or "none" (a speed zone keeps nothing off). ``seed``: the keep-off point when the
+    kind has one. ``width``: the line width of a wall (m), else 0."""
 
     outlines: tuple[tuple[FloatArray, bool], ...]
     fills: tuple[FloatArray, ...]
@@ -90,14 +92,18 @@ class KindSpec(Protocol):
         ...
 
     def summary(self, border: Any) -> dict[str, Any]:
-        """Listing columns: side, vertices, length_m, area_m2."""
+        """Listing columns: side (the ``Drawing.keep_off`` vocabulary), vertices, length_m, area_m2
+        (None when it depends on the map) and detail (a short kind-specific description)."""
         ...
 
 
 def _kinds() -> dict[str, KindSpec]:
     from .polygon import POLYGON
+    from .split import SPLIT
+    from .wall import WALL
+    from .zone import ZONE
 
-    return {POLYGON.name: POLYGON}
+    return {k.name: k for k in (POLYGON, WALL, SPLIT, ZONE)}
 
 
 def kind_names() -> tuple[str, ...]:

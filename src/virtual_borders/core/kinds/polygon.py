@@ -68,6 +68,7 @@ class PolygonKind:
             "vertices": len(border.polygon),
             "length_m": round(border.length, 3),
             "area_m2": round(border.area, 3),
+            "detail": f"seed ({border.seed[0]:.2f}, {border.seed[1]:.2f})",
         }
 
 
