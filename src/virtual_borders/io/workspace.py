@@ -47,7 +47,7 @@ from typing import Any
 
 from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
 from ..core.kinds import TaughtBorder
-from ..core.kinds.zone import speed_zones
+from ..core.kinds.zone import Zone, speed_zones
 from ..errors import OutputError, RegistryError, VirtualBordersError
 from .mapfile import MapMode, encode_map, load_map, read_map_yaml
 from .nav2 import keepout_filter_params, keepout_mask
@@ -591,7 +591,10 @@ class Workspace:
         paths = self.paths
         if paths is None:
             raise OutputError("save: this workspace has no output path (set one to save)")
-        for folder in {paths.posterior.parent, paths.keepout.parent}:
+        folders = {paths.posterior.parent, paths.keepout.parent}
+        if any(isinstance(b, Zone) and b.enabled for b in self._registry.borders):
+            folders.add(paths.speed.parent)
+        for folder in folders:
             try:
                 folder.mkdir(parents=True, exist_ok=True)  # only now: validation has passed
             except OSError as exc:

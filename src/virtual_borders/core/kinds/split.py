@@ -80,7 +80,7 @@ class Split:
             return split_region(grid, self.polyline, self.seed)
         except BorderError as exc:
             hint = ""
-            if self.extension is not None:
+            if self.extension is not None and "leaks" in str(exc):
                 missing = [n for n, v in (("start", self.extension.start), ("end", self.extension.end)) if v is None]
                 if missing:
                     hint = (f" (the line's {' and '.join(missing)} found no occupied cell within "
