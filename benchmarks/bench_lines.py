@@ -21,6 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from virtual_borders.core.grid import OCCUPIED, OccupancyGrid
+from virtual_borders.core.kinds.wall import WALL, Wall
 from virtual_borders.core.lines import extend_ends, split_region, wall_cells
 
 
@@ -71,6 +72,12 @@ def main() -> int:
     print(f"  one in-place numpy.maximum pass: {floor:8.2f} ms")
     print(f"  wall_cells:                      {ours:8.2f} ms")
     print(f"  ratio: {ours / floor:.2f}x the maximum pass   (target <= 4x)")
+    # The same wall merged into a map through its kind (what fusion runs): the cells and one
+    # masked maximum over the grid.
+    the_wall = Wall(wall, 0.1)
+    out = np.zeros((n, n), np.int8)
+    fused = min_ms(lambda: WALL.raise_into(out, grid, the_wall, np.int8(OCCUPIED)), args.repeat)
+    print(f"  wall kind raise_into (cells + merge): {fused:8.2f} ms  ({fused / floor:.2f}x the maximum pass)")
 
     floor_grid = OccupancyGrid(building(n, 400), res)
     label_ms = min_ms(

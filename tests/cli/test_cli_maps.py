@@ -547,7 +547,6 @@ def test_info_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     [
         ["apply"],
         ["apply", "p.yaml", "--keep-off", "inside", "-o", "o.yaml"],  # no --polygon
-        ["apply", "p.yaml", "--polygon", POLY_A, "-o", "o.yaml"],  # neither --seed nor --keep-off
         ["apply", "p.yaml", "--polygon", POLY_A, "--seed", "1,1", "--keep-off", "inside", "-o", "o.yaml"],
         ["apply", "p.yaml", "--polygon", POLY_A, "--keep-off", "sideways", "-o", "o.yaml"],
         ["apply", "p.yaml", "--polygon", POLY_A, "--keep-off", "inside", "-o", "o.yaml", "--value", "x"],

@@ -119,6 +119,14 @@ def test_wall_cells_match_the_per_cell_reference(data: st.DataObject) -> None:
     np.testing.assert_array_equal(got, want)
 
 
+def test_wall_cells_on_a_map_rotated_by_a_denormal_angle() -> None:
+    # Hypothesis find: the vertical segment's du came out denormal, its candidate rows overflowed
+    # and the centre exactly at width/2 from the segment's end was dropped.
+    grid = OccupancyGrid(np.zeros((2, 1), np.int8), 0.05, Pose2D(1.0, 0.0, -1.2107205745913266e-274))
+    poly = grid.world_from_grid(np.array([[0.0, 0.0], [0.0, 1.5]]))
+    np.testing.assert_array_equal(wall_cells(grid, poly, 0.05), reference_wall(grid, poly, 0.05))
+
+
 @settings(max_examples=100, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(2, 12))
 def test_wall_cells_are_the_centres_within_half_width_in_metres(seed: int, n: int) -> None:

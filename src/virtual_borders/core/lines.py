@@ -17,6 +17,7 @@ separates 8-connected regions.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,9 +51,18 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     radius (the segment's stretch over that column's neighbourhood, widened by the radius), so
     the work follows the wall's area, not the map's or the bounding box's.
     """
+    mask = np.zeros(grid.shape, dtype=bool)
+    for rows, cols in wall_index_chunks(grid, polyline, width):
+        mask[rows, cols] = True
+    return mask
+
+
+def wall_index_chunks(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> Iterator[tuple[IntArray, IntArray]]:
+    """The cells of ``wall_cells`` as (rows, cols) index arrays, chunk by chunk (a cell may come
+    more than once): fusion merges a wall through them, so its cost follows the wall's area and
+    never touches the rest of the map."""
     uv = _polyline_cells(grid, polyline, "wall")
     radius = _radius_cells(grid, width)
-    mask = np.zeros(grid.shape, dtype=bool)
     a, b = uv[:-1], uv[1:]
     # Chunks of segments bound the candidate arrays (a few million entries) for wide walls.
     budget = 2_000_000
@@ -62,10 +72,8 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     while start < len(a):
         stop = int(np.searchsorted(cum, (cum[start - 1] if start else 0.0) + budget, side="right"))
         stop = max(stop, start + 1)
-        rows, cols = _wall_candidates(grid, a[start:stop], b[start:stop], radius)
-        mask[rows, cols] = True
+        yield _wall_candidates(grid, a[start:stop], b[start:stop], radius)
         start = stop
-    return mask
 
 
 def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
@@ -87,7 +95,9 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
     with np.errstate(divide="ignore", invalid="ignore"):
         t1 = (uc - radius - sau) / sdu
         t2 = (uc + radius - sau) / sdu
-    vertical = sdu == 0
+    # A (nearly) vertical segment takes its whole v-range: a superset, so always safe. Dividing
+    # by a denormal du (a map origin rotated by ~1e-274 rad) would overflow the bounds instead.
+    vertical = np.abs(sdu) < 1e-9
     tlo = np.where(vertical, 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
     thi = np.where(vertical, 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
     va, vb = sav + tlo * sdv, sav + thi * sdv

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from ...errors import BorderError
 from ..geometry import FloatArray
 from ..grid import OCCUPIED, OccupancyGrid
-from ..lines import Extension, extend_ends, wall_cells
+from ..lines import Extension, extend_ends, wall_cells, wall_index_chunks
 from . import Drawing
 from .common import (
     check_common,
@@ -106,8 +106,9 @@ class WallKind:
     affects_occupancy = True
 
     def raise_into(self, out: NDArray[np.int8], grid: OccupancyGrid, border: Wall, value: np.int8) -> None:
-        cells = wall_cells(grid, border.polyline, border.width)
-        np.maximum(out, value, out=out, where=cells)
+        # Through the wall's cell indices, not a full-map mask: the cost follows the wall's area.
+        for rows, cols in wall_index_chunks(grid, border.polyline, border.width):
+            out[rows, cols] = np.maximum(out[rows, cols], value)
 
     def cell_count(self, grid: OccupancyGrid, border: Wall) -> int:
         return int(np.count_nonzero(wall_cells(grid, border.polyline, border.width)))
