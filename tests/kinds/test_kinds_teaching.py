@@ -1,0 +1,78 @@
+"""Teaching open curves (teaching/curves.py): open or closed, wall or split from where red is
+shown, and the ambiguous cases that fail with a reason."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from kinds_helpers import lab_with_door
+
+from virtual_borders import Split, Wall
+from virtual_borders.errors import ConfigError
+from virtual_borders.sim.lab import build_lab
+from virtual_borders.teaching.curves import LineRules, is_open_curve, line_border, line_from_path, placement
+
+RULES = LineRules()
+ACROSS = np.array([[2.0, 0.4], [2.0, 3.1]])  # across the lab, 0.4 m short of both walls
+
+
+def test_open_or_closed_by_the_distance_of_the_ends() -> None:
+    assert is_open_curve([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
+    assert not is_open_curve([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.2, 0.5]])  # 0.54 m apart
+    assert not is_open_curve([[0.0, 0.0]])
+
+
+def test_red_beside_the_line_teaches_a_split_of_the_room() -> None:
+    grid = build_lab().grid
+    made = line_border(ACROSS, (1.0, 1.5), grid, RULES, value=100, source="teaching")
+    assert isinstance(made, Split)
+    region = made.region(grid)
+    centres = grid.world_from_cell(np.argwhere(region)[:, ::-1])
+    assert (centres[:, 0] < 2.0).all() and region.sum() > 4000
+    # The other side from a point on the right.
+    right = line_border(ACROSS, (3.0, 1.5), grid, RULES)
+    assert isinstance(right, Split) and not (right.region(grid) & region).any()
+
+
+def test_red_on_the_line_teaches_a_wall_extended_to_the_jambs() -> None:
+    grid = lab_with_door()
+    line = np.array([[3.05, 1.4], [3.05, 1.9]])
+    made = line_border(line, (3.1, 1.65), grid, RULES)
+    assert isinstance(made, Wall)
+    assert made.extension is not None and made.extension.start is not None and made.extension.end is not None
+    assert made.width == RULES.wall_width_m
+
+
+@pytest.mark.parametrize(
+    ("point", "others", "words"),
+    [
+        ((1.7, 1.5), (), "neither on it nor clearly on one side"),
+        ((2.0, 0.1), (), "beyond an end"),
+        ((2.05, 1.5), [("robot", np.array([1.2, 1.5]))], "disagree"),
+        ((1.0, 1.5), [("robot", np.array([2.02, 1.5]))], "disagree"),
+        ((1.0, 1.5), [("robot", np.array([3.0, 1.5]))], "different sides"),
+    ],
+)
+def test_ambiguous_indications_fail_with_a_reason(
+    point: tuple[float, float], others: list[tuple[str, np.ndarray]], words: str
+) -> None:
+    made = line_border(ACROSS, point, build_lab().grid, RULES, others=others)
+    assert isinstance(made, str) and words in made
+    assert "teach the line again" in made
+
+
+def test_a_split_that_leaks_fails_and_one_without_a_map_is_refused() -> None:
+    grid = build_lab().grid
+    short = LineRules(extend_m=0.1)
+    made = line_border(ACROSS, (1.0, 1.5), grid, short)
+    assert isinstance(made, str) and "leaks" in made
+    assert "needs the map" in str(line_border(ACROSS, (1.0, 1.5), None, RULES))
+
+
+def test_line_helpers() -> None:
+    line = line_from_path(np.column_stack([np.linspace(0, 2, 50), np.zeros(50)]), 0.02)
+    np.testing.assert_allclose(line, [[0.0, 0.0], [2.0, 0.0]])
+    assert placement(line, (1.0, 0.5)).distance == pytest.approx(0.5)
+    assert placement(line, (2.5, 0.0)).beyond_end and not placement(line, (1.0, 0.5)).beyond_end
+    with pytest.raises(ConfigError, match="side_margin_m"):
+        LineRules(on_line_m=0.5, side_margin_m=0.4)
