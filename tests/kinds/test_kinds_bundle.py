@@ -219,3 +219,11 @@ def test_cli_kind_argument_errors_are_one_line_and_write_nothing(
     assert rc == 2
     one_line_error(err, *names)
     assert snapshot(tmp_path) == before
+
+
+def test_a_zone_value_never_changes_the_posterior_mode(tmp_path: Path, prior_yaml: Path) -> None:
+    # A zone's value is never written, so it must not turn a trinary posterior into scale mode.
+    out = tmp_path / "lab.yaml"
+    ws = Workspace.open(prior_yaml, out)
+    ws.add(Zone(SQUARE_A, SpeedLimit.parse("30%"), value=40))
+    assert read_map_yaml(out).mode is read_map_yaml(prior_yaml).mode

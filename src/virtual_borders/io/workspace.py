@@ -45,6 +45,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..core.fusion import occupancy_borders
 from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..core.kinds.zone import Zone, speed_zones
@@ -125,8 +126,9 @@ class BundlePaths:
 
 def posterior_mode(prior_mode: MapMode, borders: tuple[TaughtBorder, ...]) -> MapMode:
     """The prior's map mode, unless a border value would not survive it: a trinary image only has
-    occupied (>= the occupied threshold) and free, so lower values are saved in scale mode."""
-    if prior_mode is MapMode.TRINARY and any(b.enabled and b.value < OCCUPIED_THRESHOLD for b in borders):
+    occupied (>= the occupied threshold) and free, so lower values are saved in scale mode
+    (only borders that change the posterior count: a speed zone's value is never written)."""
+    if prior_mode is MapMode.TRINARY and any(b.value < OCCUPIED_THRESHOLD for b in occupancy_borders(borders)):
         return MapMode.SCALE
     return prior_mode
 
