@@ -1,0 +1,192 @@
+"""The fused border path: the marker trail, with the corners a person led the robot round taken
+from the robot's path.
+
+While recording the session sees two time-stamped curves: where the cube was (the trail) and
+where the robot was (its pose track). Which of them is the border depends on how the person
+teaches:
+
+* a person who *walks the line* carries the cube along the border; the robot chases it, lags and
+  cuts every corner. The trail is the border; the robot's path is a rounded, shrunk copy.
+* a person who *leads the robot* drives it onto each corner (the cube held past the corner) and
+  then carries the cube round the robot onto the next edge while the robot turns on the spot.
+  The robot's path is the border; the trail bulges out in a lobe at every corner.
+
+On the straight parts both agree: the cube is on the line, ahead of the robot. They differ only
+at corners, and there the robot's own motion tells the two apart. A robot that was led round a
+corner *turned on the spot at a place the cube itself had passed*: most of its turn was made
+standing (``min_in_place_fraction`` of it below ``still_speed_m_s``) and it stood within
+``on_trail_m`` of the trail. A robot chasing a person who walks the line turns as it drives and
+cuts inside the corner, away from the trail.
+
+So the fused path is the trail, except at each such corner (``find_swings``): from the trail
+point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
+pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
+past the corner and the arc round the robot, the lobe, fall into the cut. The path's tail, where
+the cube was still ahead of the robot when the recording ended, is cut where the path passes
+nearest to the robot's final position.
+
+Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
+as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
+spot at a corner of a walked line is read as led there, so that corner is where it stood (within
+``on_trail_m`` of the trail, so the error is at most that).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..core.geometry import FloatArray, point_segment_distances
+from .config import FusionConfig
+
+
+@dataclass(frozen=True)
+class Swing:
+    """One corner the robot was led round: the trail indices [first, last] observed while it
+    turned, where it stood (``pivot``, (2,) m) and how far it turned (rad)."""
+
+    first: int
+    last: int
+    pivot: FloatArray
+    turn_rad: float
+
+
+def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, config: FusionConfig) -> list[Swing]:
+    """The corners the person led the robot round: where the robot's heading turned by at least
+    ``min_turn_rad`` within ``pivot_travel_m`` of travel, at a place the cube itself had passed
+    (within ``on_trail_m`` of the trail). ``track`` (M, 4): t, x, y, theta of the robot."""
+    n = len(trail)
+    if n < 3 or len(track) < 3:
+        return []
+    t, x, y = track[:, 0], track[:, 1], track[:, 2]
+    th = np.unwrap(track[:, 3])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    ahead = np.minimum(len(t) - 1, np.searchsorted(s, s + config.pivot_travel_m, side="right") - 1)
+    turn = th[ahead] - th
+    turning = np.abs(turn) >= config.min_turn_rad
+    swings: list[Swing] = []
+    i, m = 0, len(t)
+    while i < m:
+        if not turning[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < m and turning[j + 1] and np.sign(turn[j + 1]) == np.sign(turn[i]):
+            j += 1
+        lo, hi = i, int(ahead[j])
+        # The pivot: where the robot stood halfway through the turn.
+        half = 0.5 * (th[lo] + th[hi])
+        k = lo + int(np.argmin(np.abs(th[lo : hi + 1] - half)))
+        pivot = np.array([x[k], y[k]])
+        near = float(point_segment_distances(pivot.reshape(1, 2), trail, closed=False)[0])
+        # The turn itself, less ``turn_trim`` of the heading change at either end: the window
+        # also holds the drive onto the corner and away from it, when the cube was on the edges.
+        cum = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(th[lo : hi + 1])))])
+        t_on = t[lo + int(np.searchsorted(cum, config.turn_trim * cum[-1]))]
+        t_off = t[lo + min(len(cum) - 1, int(np.searchsorted(cum, (1.0 - config.turn_trim) * cum[-1])))]
+        first = min(n - 1, int(np.searchsorted(trail_t, t_on)))
+        last = max(first, min(n - 1, int(np.searchsorted(trail_t, t_off, side="right")) - 1))
+        # The robot finishes turning a little after the cube finished its arc, or before: go on
+        # while the cube still moves round the pivot rather than away from it (leading along
+        # the next edge), within the window.
+        step = 3  # compare over a few trail points: one 1.25 cm step is mostly noise
+        while last + step < n and trail_t[last + step] <= t[hi]:
+            d = trail[last + step] - trail[last]
+            r = trail[last] - pivot
+            r_len = float(np.hypot(*r))
+            if r_len == 0.0 or float(np.dot(d, r)) / r_len > abs(float(r[0] * d[1] - r[1] * d[0])) / r_len:
+                break
+            last += 1
+        # The cube went round the robot: it stayed within reach, and its bearing from the pivot
+        # turned with the robot (a person walking on along the next edge leaves it behind).
+        rel = trail[first : last + 1] - pivot
+        bearing = np.unwrap(np.arctan2(rel[:, 1], rel[:, 0]))
+        sweep = float(abs(bearing[-1] - bearing[0])) if len(bearing) > 1 else 0.0
+        reach = float(np.max(np.hypot(*rel.T))) if len(rel) else math.inf
+        robot_turn = float(abs(th[hi] - th[lo]))
+        # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
+        ds = np.diff(s[lo : hi + 1])
+        dth = np.abs(np.diff(th[lo : hi + 1]))
+        standing = ds / np.maximum(np.diff(t[lo : hi + 1]), 1e-6) < config.still_speed_m_s
+        in_place = float(np.sum(dth[standing])) / max(float(np.sum(dth)), 1e-12)
+        if (
+            in_place >= config.min_in_place_fraction
+            and near <= config.on_trail_m
+            and reach <= config.max_reach_m
+            and sweep >= config.min_sweep_fraction * robot_turn
+        ):
+            if swings and first <= swings[-1].last:  # overlapping turns: one corner
+                prev = swings.pop()
+                first = prev.first
+            swings.append(Swing(first, last, pivot, robot_turn))
+        i = j + 1
+    return swings
+
+
+def fuse_border_path(
+    trail: ArrayLike, trail_t: ArrayLike, track: ArrayLike, config: FusionConfig | None = None
+) -> FloatArray:
+    """The fused border path (K, 2): the trail with every led corner replaced by its pivot.
+
+    ``trail`` (N, 2), ``trail_t`` (N,): the cube's map positions and times while recording;
+    ``track`` (M, 4): t, x, y, theta of the robot at every step while recording.
+    """
+    cfg = config or FusionConfig()
+    p = np.asarray(trail, dtype=np.float64).reshape(-1, 2)
+    tt = np.asarray(trail_t, dtype=np.float64).reshape(-1)
+    tr = np.asarray(track, dtype=np.float64).reshape(-1, 4)
+    swings = find_swings(p, tt, tr, cfg)
+    fused = _cut_swings(p, swings, cfg) if swings else p.copy()
+    return _end_where_the_robot_stopped(fused, tr, cfg)
+
+
+def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
+    """End the path where the robot stood when the recording ended, if the cube had passed there.
+
+    Either way of teaching ends with the robot on the border's start: led onto it, or following
+    a person who walked on past it. The cube is then still ahead of the robot (held past the last
+    corner, or carried along the first edge again); that tail is not border. It is cut at the
+    trail point nearest the robot's final position within the last ``search_m`` of the path, when
+    that point lies within ``end_snap_m`` of it (the robot's own position may be off the line:
+    a follower that cut the last corner)."""
+    if len(path) < 3 or len(track) == 0:
+        return path
+    end = track[-1, 1:3]
+    seg = np.hypot(*np.diff(path, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    first = max(0, int(np.searchsorted(s, s[-1] - cfg.search_m)) - 1)
+    # The nearest point on the tail's segments (a cut corner's pivot-to-trail segment may pass
+    # right by the robot with no trail point near it).
+    a, b = path[first:-1], path[first + 1 :]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    f = np.clip(np.einsum("ij,ij->i", end - a, ab) / den, 0.0, 1.0)
+    near = a + f[:, None] * ab
+    d = np.hypot(*(near - end).T)
+    k = int(np.argmin(d))
+    if float(d[k]) > cfg.end_snap_m:
+        return path
+    out: FloatArray = np.vstack([path[: first + k + 1], near[k].reshape(1, 2)])
+    return out
+
+
+def _cut_swings(p: FloatArray, swings: list[Swing], cfg: FusionConfig) -> FloatArray:
+    """The trail ``p`` with each led corner cut out and replaced by the robot's pivot."""
+    seg = np.hypot(*np.diff(p, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    out: list[FloatArray] = []
+    cursor = 0
+    for sw in swings:
+        lo = max(cursor, int(np.searchsorted(s, s[sw.first] - cfg.search_m)))
+        before = np.arange(min(lo, sw.first), sw.first + 1)
+        a = int(before[np.argmin(np.hypot(*(p[before] - sw.pivot).T))])
+        b = min(len(p) - 1, sw.last + 1)
+        out.append(p[cursor : a + 1])
+        out.append(sw.pivot.reshape(1, 2))
+        cursor = b
+    out.append(p[cursor:])
+    fused: FloatArray = np.vstack(out)
+    return fused
