@@ -10,7 +10,14 @@ from kinds_helpers import lab_with_door
 from virtual_borders import Split, Wall
 from virtual_borders.errors import ConfigError
 from virtual_borders.sim.lab import build_lab
-from virtual_borders.teaching.curves import LineRules, is_open_curve, line_border, line_from_path, placement
+from virtual_borders.teaching.curves import (
+    LineRules,
+    continued,
+    distance_to_line,
+    is_open_curve,
+    line_border,
+    line_from_path,
+)
 
 RULES = LineRules()
 ACROSS = np.array([[2.0, 0.4], [2.0, 3.1]])  # across the lab, 0.4 m short of both walls
@@ -34,20 +41,28 @@ def test_red_beside_the_line_teaches_a_split_of_the_room() -> None:
     assert isinstance(right, Split) and not (right.region(grid) & region).any()
 
 
-def test_red_on_the_line_teaches_a_wall_extended_to_the_jambs() -> None:
+@pytest.mark.parametrize("red", [(3.1, 1.65), (3.05, 2.05)])  # on the line; straight on from its end
+def test_red_on_the_line_teaches_a_wall_extended_to_the_jambs(red: tuple[float, float]) -> None:
     grid = lab_with_door()
     line = np.array([[3.05, 1.4], [3.05, 1.9]])
-    made = line_border(line, (3.1, 1.65), grid, RULES)
+    made = line_border(line, red, grid, RULES)
     assert isinstance(made, Wall)
     assert made.extension is not None and made.extension.start is not None and made.extension.end is not None
     assert made.width == RULES.wall_width_m
+
+
+def test_red_beyond_an_end_but_to_one_side_is_a_split() -> None:
+    # 0.2 m past the line's end and 0.8 m to its right: the full line (continued straight on)
+    # has it clearly on one side.
+    made = line_border(ACROSS, (2.8, 3.3), build_lab().grid, RULES)
+    assert isinstance(made, Split)
 
 
 @pytest.mark.parametrize(
     ("point", "others", "words"),
     [
         ((1.7, 1.5), (), "neither on it nor clearly on one side"),
-        ((2.0, 0.1), (), "beyond an end"),
+        ((2.3, 0.1), (), "neither on it nor clearly"),  # beyond an end, near the continuation
         ((2.05, 1.5), [("robot", np.array([1.2, 1.5]))], "disagree"),
         ((1.0, 1.5), [("robot", np.array([2.02, 1.5]))], "disagree"),
         ((1.0, 1.5), [("robot", np.array([3.0, 1.5]))], "different sides"),
@@ -72,7 +87,9 @@ def test_a_split_that_leaks_fails_and_one_without_a_map_is_refused() -> None:
 def test_line_helpers() -> None:
     line = line_from_path(np.column_stack([np.linspace(0, 2, 50), np.zeros(50)]), 0.02)
     np.testing.assert_allclose(line, [[0.0, 0.0], [2.0, 0.0]])
-    assert placement(line, (1.0, 0.5)).distance == pytest.approx(0.5)
-    assert placement(line, (2.5, 0.0)).beyond_end and not placement(line, (1.0, 0.5)).beyond_end
+    assert distance_to_line(line, (1.0, 0.5)) == pytest.approx(0.5)
+    assert distance_to_line(line, (7.0, 0.3)) == pytest.approx(0.3)  # the continuation counts
+    full = continued(line)
+    assert len(full) == 4 and full[0, 0] < -50 and full[-1, 0] > 50
     with pytest.raises(ConfigError, match="side_margin_m"):
         LineRules(on_line_m=0.5, side_margin_m=0.4)

@@ -59,6 +59,25 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="only write the dataset files into DIR (same as `vborders dataset DIR`)")
     p.set_defaults(func=cmd_evaluate)
 
+    q = sub.add_parser(
+        "evaluate-lines",
+        help="teach the 6 line borders (walls and splits of the lab, a split of tb3_sandbox) and write their table",
+        description=(
+            "Teach each line border of the evaluation (three splits and two walls across the built-in lab, "
+            "a split of the tb3_sandbox arena) "
+            "TRIALS times in the simulator and write lines.md (the table: splits by region IoU, walls by "
+            "whether they close the room and by the line's deviation) and lines.csv into DIR."
+        ),
+    )
+    q.add_argument("--trials", type=int, default=5, help="trials per line border (default 5)")
+    q.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR",
+                   help=f"output folder (default {DEFAULT_OUT})")
+    q.add_argument("--teacher", choices=("walk", "guide", "novice"), default="walk",
+                   help="the simulated person's style")
+    q.add_argument("--interface", choices=("markers", "ideal"), default="ideal",
+                   help="ideal (default: ground truth, no rendering) or markers (rendered frames, ArUco)")
+    q.set_defaults(func=cmd_evaluate_lines)
+
     d = sub.add_parser(
         "dataset",
         help="regenerate the evaluation's scenario files",
@@ -158,3 +177,34 @@ def _print_headline(summary: dict[str, Any], wall: float, n: int) -> None:
     missed = [t for t in summary["targets"] if t["met"] is False]
     print(f"  targets: {len(summary['targets']) - len(missed)} of {len(summary['targets'])} met"
           + (": missed " + "; ".join(f"{t['name']} ({t['measured']})" for t in missed) if missed else ""))
+
+
+def cmd_evaluate_lines(args: argparse.Namespace) -> int:
+    import csv
+    import io
+
+    from ..errors import ConfigError
+    from ..evaluation.lines import evaluate_lines, line_table
+    from ..io.atomic import atomic_write_text, ensure_dir
+
+    if args.trials < 1:
+        raise ConfigError(f"argument --trials: expected a number >= 1, got {args.trials}")
+    out = ensure_dir(args.out)
+    rows = evaluate_lines(
+        trials=args.trials, interface=args.interface, style=args.teacher,
+        progress=lambda r: print(f"{r.border} #{r.trial}: {'ok' if r.success else r.reason}", file=sys.stderr),
+    )
+    table = line_table(rows)
+    atomic_write_text(out / "lines.md", "# Line borders\n\n" + table)
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["border", "kind", "trial", "success", "learned_kind", "region_iou", "closed",
+                "deviation_mean_m", "deviation_max_m", "sim_time_s", "reason"])
+    for r in rows:
+        dev = r.deviation_m or (None, None)
+        w.writerow([r.border, r.kind, r.trial, r.success, r.learned_kind, f"{r.region_iou:.4f}", r.closed,
+                    dev[0], dev[1], f"{r.sim_time_s:.1f}", r.reason])
+    atomic_write_text(out / "lines.csv", buf.getvalue())
+    print(table)
+    print(f"wrote {out / 'lines.md'} and {out / 'lines.csv'}")
+    return 0

@@ -143,7 +143,12 @@ def _print_summary(result: Any, files: dict[str, Path]) -> None:
         t, length = r.teaching_time_s, r.border_length_m
         print(f"  teaching time (Record -> done)            {t:6.1f} s for a {length:.2f} m border")
         side = "correct" if r.side_correct else "WRONG"
-        print(f"  keep-off side                             {r.border.side.value} ({side})")
+        from ..core.border import Border
+        from ..core.kinds import spec_of
+
+        b = r.border
+        kept = b.side.value if isinstance(b, Border) else f"{b.kind}, {spec_of(b).summary(b)['side']}"
+        print(f"  keep-off side                             {kept} ({side})")
     print(
         f"  simulated {r.sim_time_s:.1f} s in {r.wall_time_s:.1f} s wall ({r.real_time_factor:.1f}x real time, "
         f"{r.timing.frames} camera frames)"

@@ -64,14 +64,16 @@ class BorderDeviation:
     max_m: float
 
 
-def border_deviation(learned: ArrayLike, true: ArrayLike, spacing: float = 0.005) -> BorderDeviation:
+def border_deviation(
+    learned: ArrayLike, true: ArrayLike, spacing: float = 0.005, closed: bool = True
+) -> BorderDeviation:
     """Deviation between a learned and a true polygon (N, 2) / (M, 2), metres, sampled every
-    ``spacing`` metres along each boundary."""
+    ``spacing`` metres along each boundary; ``closed`` False: between two open lines."""
     a = as_points(learned)
     b = as_points(true)
-    sa = resample_polyline(a, spacing)
-    sb = resample_polyline(b, spacing)
-    d_ab = point_segment_distances(sa, b)
-    d_ba = point_segment_distances(sb, a)
+    sa = resample_polyline(a, spacing, closed=closed)
+    sb = resample_polyline(b, spacing, closed=closed)
+    d_ab = point_segment_distances(sa, b, closed=closed)
+    d_ba = point_segment_distances(sb, a, closed=closed)
     mean = 0.5 * (float(d_ab.mean()) + float(d_ba.mean()))
     return BorderDeviation(mean_m=mean, max_m=float(max(d_ab.max(), d_ba.max())))

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.grid import OccupancyGrid
+from ..core.kinds import TaughtBorder, spec_of
 from ..interfaces.cube import FaceColour
 from ..io.atomic import atomic_open, atomic_write_bytes
 
@@ -62,6 +63,12 @@ def _closed(p: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.vstack([p, p[:1]])
 
 
+def _outline(b: TaughtBorder) -> NDArray[np.float64]:
+    """A border's outline to plot, any kind: a polygon's ring closed, a line as it is."""
+    line, closed = spec_of(b).drawing(b).outlines[0]
+    return _closed(line) if closed else np.asarray(line, dtype=np.float64)
+
+
 def result_figure(result: TrialResult) -> Any:
     """The result picture as a matplotlib Figure (see ``save_result_png``)."""
     plt = _pyplot()
@@ -77,7 +84,7 @@ def result_figure(result: TrialResult) -> Any:
     if carpet is not None:
         c = _closed(carpet)
         ax.fill(c[:, 0], c[:, 1], color=(0.55, 0.45, 0.3), alpha=0.25, lw=0, label="carpet")
-    tb = _closed(result.true_border.polygon)
+    tb = _outline(result.true_border)
     ax.plot(tb[:, 0], tb[:, 1], "--", color=(0.1, 0.6, 0.2), lw=1.6, label="true border")
     tp, ep = result.true_path, result.estimated_path
     if len(tp):
@@ -85,9 +92,11 @@ def result_figure(result: TrialResult) -> Any:
     if len(ep):
         ax.plot(ep[:, 1], ep[:, 2], "-", color=(1.0, 0.55, 0.0), lw=0.8, label="robot path (estimated)")
     if result.border is not None:
-        lb = _closed(result.border.polygon)
+        lb = _outline(result.border)
         ax.plot(lb[:, 0], lb[:, 1], "-", color=(0.1, 0.3, 0.9), lw=1.6, label="learned border")
-        ax.plot(*result.border.seed, "x", color=(0.85, 0.1, 0.1), ms=9, mew=2, label="keep-off point (learned)")
+        seed = spec_of(result.border).drawing(result.border).seed
+        if seed is not None:
+            ax.plot(*seed, "x", color=(0.85, 0.1, 0.1), ms=9, mew=2, label="keep-off point (learned)")
     if result.keep_off_point is not None:
         ax.plot(*result.keep_off_point, "s", mfc="none", mec=(0.85, 0.1, 0.1), ms=9, label="cube placed")
     sp = result.scenario.start_pose
@@ -111,7 +120,7 @@ def result_figure(result: TrialResult) -> Any:
 def _zoom(ax: Any, result: TrialResult) -> None:
     """On a map much larger than the scene (border, paths), show the scene with a margin."""
     ext = np.asarray(_extent(result.prior))
-    pts = [result.true_border.polygon, result.scenario.start_pose.xy.reshape(1, 2)]
+    pts = [_outline(result.true_border), result.scenario.start_pose.xy.reshape(1, 2)]
     if len(result.true_path):
         pts.append(result.true_path[:, 1:3])
     scene = np.vstack(pts)
@@ -198,10 +207,10 @@ def _animation_rgb(result: TrialResult, frames: Sequence[AnimationFrame], width_
     if result.world.carpet is not None:
         c = _closed(result.world.carpet)
         ax_map.fill(c[:, 0], c[:, 1], color=(0.55, 0.45, 0.3), alpha=0.3, lw=0)
-    tb = _closed(result.true_border.polygon)
+    tb = _outline(result.true_border)
     ax_map.plot(tb[:, 0], tb[:, 1], "--", color=(0.1, 0.6, 0.2), lw=1.0)
     # Zoom to where things happen: the border, the start and the robot's path, with a margin.
-    pts = np.vstack([result.true_border.polygon, result.true_path[:, 1:3]])
+    pts = np.vstack([_outline(result.true_border), result.true_path[:, 1:3]])
     lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
     ax_map.set_xlim(lo[0], hi[0])
     ax_map.set_ylim(lo[1], hi[1])

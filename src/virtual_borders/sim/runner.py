@@ -30,8 +30,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.border import Border
-from ..core.geometry import FloatArray, Pose2D, perimeter
+from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
+from ..core.kinds import TaughtBorder, spec_of
+from ..core.kinds.split import Split
+from ..core.kinds.wall import Wall
 from ..core.metrics import border_deviation, iou, jaccard
 from ..teaching.config import BorderSource, KeepOffMethod
 from ..teaching.events import OutcomeKind, TeachingState
@@ -154,8 +157,8 @@ class TrialResult:
     sim_time_s: float
     wall_time_s: float
     events: tuple[TimedEvent, ...]
-    border: Border | None
-    true_border: Border
+    border: TaughtBorder | None
+    true_border: TaughtBorder
     prior: OccupancyGrid
     posterior: OccupancyGrid
     ground_truth: OccupancyGrid
@@ -165,7 +168,7 @@ class TrialResult:
     recorded_path: FloatArray
     marker_trail: FloatArray
     keep_off_point: FloatArray | None
-    variants: dict[tuple[BorderSource, KeepOffMethod], Border | str]
+    variants: dict[tuple[BorderSource, KeepOffMethod], TaughtBorder | str]
     timing: Timing
     world: World
     frames: tuple[AnimationFrame, ...] = field(default=())
@@ -198,7 +201,7 @@ class TrialResult:
             "learned_length_m": num(self.learned_length_m, 4),
             "interface": self.scenario.interface,
             "keep_off": self.scenario.keep_off.value,
-            "learned_keep_off": self.border.side.value if self.border else None,
+            "learned_keep_off": spec_of(self.border).summary(self.border)["side"] if self.border else None,
             "side_correct": self.side_correct,
             "sim_time_s": num(self.sim_time_s, 3),
             "wall_time_s": num(self.wall_time_s, 3),
@@ -206,15 +209,10 @@ class TrialResult:
             "frames": self.timing.frames,
             "render_fps": num(self.timing.render_fps, 1),
             "session_fps": num(self.timing.session_fps, 1),
-            "learned_border": None
-            if self.border is None
-            else {
-                "polygon": [[round(float(x), 4), round(float(y), 4)] for x, y in self.border.polygon],
-                "seed": [round(float(v), 4) for v in self.border.seed],
-            },
+            "learned_border": None if self.border is None else _border_json(self.border),
             "variants": {
                 f"{s.value}/{m.value}": (
-                    v if isinstance(v, str) else {"side": v.side.value, "vertices": len(v.polygon)}
+                    v if isinstance(v, str) else {k: spec_of(v).summary(v)[k] for k in ("side", "vertices")}
                 )
                 for (s, m), v in self.variants.items()
             },
@@ -308,13 +306,17 @@ def run_scenario(
     posterior = session.posterior if (border is not None and session.posterior is not None) else prior
     ground_truth = sim.ground_truth
     dev = None
-    if border is not None:
+    if isinstance(border, Border):
         d = border_deviation(border.polygon, scenario.border)
+        dev = (d.mean_m, d.max_m)
+    elif isinstance(border, (Wall, Split)):
+        # The line as taught (its ends not extended) against the true line.
+        d = border_deviation(border.drawn, scenario.border, closed=False)
         dev = (d.mean_m, d.max_m)
     teaching_time = None
     if outcome is not None and outcome.kind is OutcomeKind.DONE and session.record_started_t is not None:
         teaching_time = outcome.t - session.record_started_t
-    side_correct = None if border is None else border.side is scenario.keep_off
+    side_correct = None if border is None else _side_correct(border, sim.true_border, prior)
     if failure is not None:
         success, reason = False, failure
         cause = TrialCause.COLLISION if failure.startswith("collision") else TrialCause.TIME_LIMIT
@@ -345,8 +347,8 @@ def run_scenario(
         iou_map=iou(posterior, ground_truth),
         border_deviation_m=dev,
         teaching_time_s=teaching_time,
-        border_length_m=perimeter(scenario.border),
-        learned_length_m=border.length if border is not None else None,
+        border_length_m=scenario.border_length_m,
+        learned_length_m=_length(border) if border is not None else None,
         side_correct=side_correct,
         region_iou=region_iou(prior, scored, ground_truth, scenario.keep_off),
         cause=cause,
@@ -410,3 +412,35 @@ def _snapshot(frame: CameraFrame, seen: InterfaceOutput, state: TeachingState) -
         colour=frame.colour,
         state=state,
     )
+
+
+def _border_json(b: TaughtBorder) -> dict[str, Any]:
+    """A learned border for result.json: a polygon's vertices and seed (the long-standing keys),
+    other kinds as their registry entry."""
+    if isinstance(b, Border):
+        return {
+            "polygon": [[round(float(x), 4), round(float(y), 4)] for x, y in b.polygon],
+            "seed": [round(float(v), 4) for v in b.seed],
+        }
+    return {"kind": b.kind, **spec_of(b).to_json(b)}
+
+
+def _side_correct(learned: TaughtBorder, truth: TaughtBorder, prior: OccupancyGrid) -> bool:
+    """Whether the learned border keeps off the true side: a polygon's side; a line's kind, and
+    for a split, its seed inside the true kept-off region."""
+    if isinstance(learned, Border) and isinstance(truth, Border):
+        return learned.side is truth.side
+    if learned.kind != truth.kind:
+        return False
+    if isinstance(learned, Split) and isinstance(truth, Split):
+        cx, cy = prior.cell_from_world(np.asarray(learned.seed).reshape(1, 2))[0]
+        region = truth.region(prior)
+        return bool(0 <= cx < prior.width and 0 <= cy < prior.height and region[cy, cx])
+    return True
+
+
+def _length(b: TaughtBorder) -> float:
+    """The learned border's length (m): a polygon's perimeter, a line's length."""
+    if isinstance(b, (Border, Wall, Split)):
+        return float(b.length)
+    return 0.0

@@ -10,6 +10,10 @@ Format (every length in metres, every time in seconds, map-frame coordinates)::
       - [4.45, 2.35]
       - [2.55, 2.35]
     keep_off: inside             # inside: a keep-off area; outside: a working area
+    kind: polygon                # optional: polygon (default), wall or split; for wall and split
+                                 # ``border`` is an open line (its end >= 1 m from its start),
+                                 # ``keep_off`` is left or right of it (split; seen walking it
+                                 # from its first point) and omitted for a wall
     start_pose: [1.2, 1.0, 0.0]  # the robot's true start pose: x, y, yaw (radians)
     seed: 1                      # everything random derives from it (default 0)
     time_limit_s: 600            # the trial fails when it takes longer (default 600)
@@ -103,11 +107,23 @@ class Scenario:
     source: Path | None = None
     trials: tuple[ScenarioTrial, ...] = ()
     interface: str = "markers"
+    # The border kind (``LINE_KINDS``: an open line) and, for a split, the side of it kept off.
+    kind: str = "polygon"
+    line_side: str = ""
 
     def __post_init__(self) -> None:
         where = str(self.source) if self.source else "scenario"
         poly = np.asarray(self.border, dtype=np.float64)
-        object.__setattr__(self, "border", _check_border(poly, where))
+        if self.kind not in ("polygon", *LINE_KINDS):
+            raise ConfigError(f"{where}: key 'kind': expected polygon, wall or split, got {self.kind!r}")
+        if self.kind in LINE_KINDS:
+            object.__setattr__(self, "border", _check_line(poly, where))
+            if self.kind == "split" and self.line_side not in ("left", "right"):
+                raise ConfigError(
+                    f"{where}: key 'keep_off': expected left or right for a split, got {self.line_side!r}"
+                )
+        else:
+            object.__setattr__(self, "border", _check_border(poly, where))
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
             raise ConfigError(f"{where}: key 'time_limit_s': expected a number > 0, got {self.time_limit_s!r}")
         from ..interfaces.registry import interface_spec
@@ -116,7 +132,7 @@ class Scenario:
 
     @property
     def border_length_m(self) -> float:
-        return perimeter(self.border)
+        return perimeter(self.border, closed=self.kind not in LINE_KINDS)
 
     def with_trial(self, k: int) -> Scenario:
         """The scenario of trial ``k`` (1-based) of ``trials``: its start pose and seed."""
@@ -137,6 +153,7 @@ class Scenario:
         return {
             "name": self.name,
             "map": str(self.map_path) if self.map_path else LAB,
+            "kind": self.kind,
             "border": [[float(x), float(y)] for x, y in self.border],
             "keep_off": self.keep_off.value,
             "start_pose": list(self.start_pose.as_tuple()),
@@ -172,8 +189,10 @@ _TOP_KEYS = (
     "markers",
     "trials",
     "interface",
+    "kind",
 )
-_REQUIRED = ("map", "border", "keep_off", "start_pose")
+_REQUIRED = ("map", "border", "start_pose")
+LINE_KINDS = ("wall", "split")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -212,7 +231,24 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
     map_path = None if map_value.strip().lower() == LAB else (base / map_value).expanduser()
 
     border = _points(doc["border"], file, "border")
-    keep_off = _enum(KeepOffSide, doc["keep_off"], file, "keep_off")
+    kind = doc.get("kind", "polygon")
+    if kind not in ("polygon", *LINE_KINDS):
+        raise ConfigError(f"{file}: key 'kind': expected polygon, wall or split, got {kind!r}")
+    line_side = ""
+    if kind == "polygon":
+        if "keep_off" not in doc:
+            raise ConfigError(f"{file}: key 'keep_off': expected a value, got no such key")
+        keep_off = _enum(KeepOffSide, doc["keep_off"], file, "keep_off")
+    else:
+        # A line keeps off its own cells (wall) or one side's region (split): scored as kept-off cells.
+        keep_off = KeepOffSide.INSIDE
+        side = doc.get("keep_off")
+        if kind == "split":
+            if side not in ("left", "right"):
+                raise ConfigError(f"{file}: key 'keep_off': expected left or right for a split, got {side!r}")
+            line_side = side
+        elif side not in (None, "line"):
+            raise ConfigError(f"{file}: key 'keep_off': a wall keeps off its line (omit the key), got {side!r}")
     start = _pose(doc["start_pose"], file, "start_pose")
     seed = _seed(doc.get("seed", 0), file, "seed")
     trials = _trials(doc.get("trials"), file)
@@ -257,6 +293,8 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
             source=source,
             trials=trials,
             interface=interface.strip(),
+            kind=kind,
+            line_side=line_side,
         )
     except ConfigError as exc:
         msg = str(exc)
@@ -424,6 +462,23 @@ def _points(v: Any, file: str, key: str) -> FloatArray:
     if not ok:
         raise ConfigError(f"{file}: key '{key}': expected a list of [x, y] points (m), got {v!r}")
     return np.asarray(v, dtype=np.float64)
+
+
+def _check_line(line: FloatArray, where: str) -> FloatArray:
+    """An open line of at least 2 distinct points whose end is at least 1 m from its start (an
+    open curve, as the teaching decides)."""
+    from ..teaching.curves import OPEN_CURVE_DISTANCE_M
+
+    p = distinct_vertices(line) if line.ndim == 2 and line.shape[1:] == (2,) else line
+    if p.ndim != 2 or p.shape[1:] != (2,) or len(p) < 2 or not np.all(np.isfinite(p)):
+        raise ConfigError(f"{where}: key 'border': expected an open line of at least 2 points [x, y]")
+    gap = float(np.hypot(*(p[-1] - p[0])))
+    if gap < OPEN_CURVE_DISTANCE_M:
+        raise ConfigError(
+            f"{where}: key 'border': a line's end must be at least {OPEN_CURVE_DISTANCE_M:g} m from its start "
+            f"(else it is taught as a closed border), got {gap:.2f} m"
+        )
+    return np.asarray(p, dtype=np.float64)
 
 
 def _check_border(poly: FloatArray, where: str) -> FloatArray:

@@ -38,7 +38,10 @@ from ..core.camera import CameraIntrinsics, CameraMount
 from ..core.fusion import apply_border
 from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
-from ..errors import ConfigError
+from ..core.kinds import TaughtBorder
+from ..core.kinds.split import make_split
+from ..core.kinds.wall import make_wall
+from ..errors import BorderError, ConfigError
 from ..interfaces.ideal import GroundTruthObservation
 from ..interfaces.registry import InterfaceSpec, interface_spec
 from ..teaching.hri import ImageObservation
@@ -160,7 +163,7 @@ class SteppedSimulation:
         rng_tex = np.random.default_rng(seeds[4])
         focus = np.vstack([scenario.border, start.xy.reshape(1, 2)])
         self._floor = build_floor_texture(self.prior, self.world.carpet, focus, cam, rng_tex)
-        self.true_border = Border.with_side(scenario.border, scenario.keep_off, source="ground truth")
+        self.true_border: TaughtBorder = true_border(scenario, self.prior)
         self.ground_truth: OccupancyGrid = apply_border(self.prior, self.true_border)
         self.trial = 0
         self.t = 0.0
@@ -206,6 +209,8 @@ class SteppedSimulation:
             robot_stop_m=sc.teaching.controller.stop_distance_m,
             cancel_at_s=sc.cancel_at_s,
             free_at=free_at,
+            kind=sc.kind,
+            line_side=sc.line_side,
         )
         # Schedules run on the trial's own clock, so a restarted trial behaves like the first.
         self._t0 = self.t
@@ -291,3 +296,31 @@ class SteppedSimulation:
     def estimate(self) -> Pose2D:
         """The localized pose map_from_odom ∘ odom_from_base (what amcl + odometry give)."""
         return self.map_from_odom().compose(self.odometry.pose)
+
+
+def true_border(scenario: Scenario, prior: OccupancyGrid) -> TaughtBorder:
+    """The border the scenario's teacher teaches: its polygon with the true side, or its line as
+    a wall or a split (ends extended to the walls by the teaching's own rules; a split keeps off
+    the ``line_side`` of the line, seen from a free point 0.3..1.2 m to that side of its middle)."""
+    if scenario.kind == "polygon":
+        return Border.with_side(scenario.border, scenario.keep_off, source="ground truth")
+    rules = scenario.teaching.lines
+    line = np.asarray(scenario.border, dtype=np.float64)
+    try:
+        if scenario.kind == "wall":
+            return make_wall(prior, line, rules.wall_width_m, rules.extend_m, source="ground truth")
+        k = (len(line) - 1) // 2
+        a, b = line[k], line[k + 1]
+        d = (b - a) / float(np.hypot(*(b - a)))
+        left = np.array([-d[1], d[0]])
+        sign = 1.0 if scenario.line_side == "left" else -1.0
+        # The first of these offsets whose point is on a free cell (not on a pillar, say).
+        for offset in (0.5, 0.8, 0.3, 1.2):
+            seed = (a + b) / 2 + sign * offset * left
+            cx, cy = prior.cell_from_world(seed.reshape(1, 2))[0]
+            if 0 <= cx < prior.width and 0 <= cy < prior.height and 0 <= prior.data[cy, cx] < 65:
+                break
+        return make_split(prior, line, seed, rules.extend_m, source="ground truth")
+    except BorderError as exc:
+        where = scenario.where("border")
+        raise ConfigError(f"{where}: the true {scenario.kind} does not work on the map: {exc}") from None

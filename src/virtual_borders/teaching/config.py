@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, fields
 from enum import Enum
 
 from ..errors import ConfigError
+from .curves import LineRules
 
 
 class KeepOffMethod(Enum):
@@ -188,6 +189,9 @@ class TeachingConfig:
     # closest to the start, if the cut-off tail stays this close to the path's beginning.
     close_loop_distance_m: float = 0.5
     border_value: int = 100
+    # Open curves (a recording whose end is ``lines.open_distance_m`` or more from its start):
+    # walls and splits, see ``teaching.curves``.
+    lines: LineRules = field(default_factory=LineRules)
 
     def __post_init__(self) -> None:
         if not isinstance(self.keep_off_method, KeepOffMethod):

@@ -4,15 +4,20 @@ A person teaches a line border with the cube like a polygon: green, walk the lin
 follows), blue at its end, then show red where the robot must keep off. What red shows decides
 the kind (``line_border``):
 
-* **split**: red put down clearly on one side of the line (at least ``side_margin_m`` from it,
-  and beside it, not beyond one of its ends): the line's ends are extended to the walls and the
-  part of the room on red's side is kept off (``core.kinds.split``).
-* **wall**: red put down *on the line* (within ``on_line_m`` of it), "standing on the line":
-  the line itself is kept off, ``wall_width_m`` wide, its ends extended to the walls
+Distances are measured to the *full line*: the taught line and its straight continuation beyond
+both ends (``continued``), so a point beyond an end is on one side of it or on it, never
+"undecided past the end".
+
+* **wall**: red held *on the line or straight on from its end* (within ``on_line_m`` of the full
+  line), typically where the robot stopped, straight ahead of it ("the line goes on: keep off
+  the line itself"): the line is kept off, ``wall_width_m`` wide, its ends extended to the walls
   (``core.kinds.wall``).
+* **split**: red put down clearly to one side (at least ``side_margin_m`` from the full line):
+  the line's ends are extended to the walls and the part of the room on red's side is kept off
+  (``core.kinds.split``).
 * anything else is ambiguous and the teaching fails with the reason: red between the two bands,
-  beyond an end of the line, or the keep-off indications (the configured method's keep-off point
-  and the other methods') disagreeing on wall or split, or on the side.
+  or the keep-off indications (the configured method's keep-off point and the other methods')
+  disagreeing on wall or split, or on the side.
 
 Pure functions of their inputs (no clock, no I/O), as the rest of the teaching layer.
 """
@@ -27,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.geometry import FloatArray, as_points, simplify
+from ..core.geometry import FloatArray, as_points, point_segment_distances, simplify
 from ..core.grid import OccupancyGrid
 from ..core.kinds.common import DEFAULT_EXTEND_M
 from ..core.kinds.split import Split, make_split
@@ -48,9 +53,12 @@ class LineRules:
     side_margin_m: float = 0.4
     extend_m: float = DEFAULT_EXTEND_M
     wall_width_m: float = DEFAULT_WALL_WIDTH_M
+    # The recorded path is simplified to the line within this (m): coarser than a polygon's, so
+    # the end segments, whose directions the extension to the walls follows, are not jitter.
+    simplify_m: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("open_distance_m", "on_line_m", "side_margin_m", "extend_m", "wall_width_m"):
+        for name in ("open_distance_m", "on_line_m", "side_margin_m", "extend_m", "wall_width_m", "simplify_m"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"LineRules.{name}: expected a number > 0, got {v!r}")
@@ -76,30 +84,37 @@ def line_from_path(path: ArrayLike, tolerance_m: float, what: str = "recorded pa
     line = simplify(p, tolerance_m, closed=False)
     if len(line) < 2 or math.hypot(*(line[-1] - line[0])) == 0.0:
         raise BorderError(f"{what}: the line has no length")
+    # The end segments give the directions the ends are extended (and continued) in: a short
+    # last hook (the robot's final creep) would point them astray, so it joins its neighbour.
+    while len(line) > 2 and math.hypot(*(line[-1] - line[-2])) < _MIN_END_SEGMENT_M:
+        line = np.delete(line, -2, axis=0)
+    while len(line) > 2 and math.hypot(*(line[1] - line[0])) < _MIN_END_SEGMENT_M:
+        line = np.delete(line, 1, axis=0)
     return line
 
 
-@dataclass(frozen=True)
-class Placement:
-    """Where a keep-off point lies relative to an open line: ``distance`` (m) to it, and
-    ``beyond_end`` when its nearest point on the line is an end it lies past."""
+# End segments shorter than this (m) are merged into their neighbour (``line_from_path``).
+_MIN_END_SEGMENT_M = 0.3
 
-    distance: float
-    beyond_end: bool
+# How far the full line continues beyond each end (m): farther than any room.
+_CONTINUATION_M = 100.0
 
 
-def placement(line: ArrayLike, point: ArrayLike) -> Placement:
+def continued(line: ArrayLike) -> FloatArray:
+    """The full line: ``line`` with its end segments continued straight for 100 m both ways."""
     q = as_points(line)
-    p = np.asarray(point, dtype=np.float64).reshape(2)
-    a, b = q[:-1], q[1:]
-    ab = b - a
-    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
-    t = np.einsum("ij,ij->i", p - a, ab) / den
-    tc = np.clip(t, 0.0, 1.0)
-    d = np.hypot(*(a + tc[:, None] * ab - p).T)
-    k = int(np.argmin(d))
-    beyond = (k == 0 and t[0] < 0.0) or (k == len(a) - 1 and t[-1] > 1.0)
-    return Placement(float(d[k]), bool(beyond))
+    d0 = q[0] - q[1]
+    d1 = q[-1] - q[-2]
+    d0 = d0 / max(float(np.hypot(*d0)), 1e-12)
+    d1 = d1 / max(float(np.hypot(*d1)), 1e-12)
+    return np.vstack([q[:1] + _CONTINUATION_M * d0, q, q[-1:] + _CONTINUATION_M * d1])
+
+
+def distance_to_line(line: ArrayLike, point: ArrayLike) -> float:
+    """Distance (m) from ``point`` to the full line (``continued``)."""
+    full = continued(line)
+    p = np.asarray(point, dtype=np.float64).reshape(1, 2)
+    return float(point_segment_distances(p, full, closed=False)[0])
 
 
 def line_border(
@@ -115,25 +130,25 @@ def line_border(
     module docstring), or the reason (a str) why they teach none. ``others``: (name, point) of
     the other keep-off methods' points, which must not contradict it. ``common``: the border's
     common fields (value, created, source, meta)."""
-    place = placement(line, keep_off)
+    distance = distance_to_line(line, keep_off)
+    kx, ky = (float(v) for v in np.asarray(keep_off, dtype=np.float64).reshape(2))
+    at = f"({kx:.2f}, {ky:.2f})"
     redo = "teach the line again and put the cube down"
-    how = (f"on the line (within {rules.on_line_m:g} m) for a wall, or at least {rules.side_margin_m:g} m "
-           "to one side of it for a split")
-    if place.distance <= rules.on_line_m:
+    how = (f"on the line or straight on from its end (within {rules.on_line_m:g} m) for a wall, or at least "
+           f"{rules.side_margin_m:g} m to one side of it for a split")
+    if distance <= rules.on_line_m:
         kind = "wall"
-    elif place.distance >= rules.side_margin_m and not place.beyond_end:
+    elif distance >= rules.side_margin_m:
         kind = "split"
-    elif place.beyond_end and place.distance > rules.on_line_m:
-        return f"the keep-off point lies beyond an end of the line, so its side is ambiguous; {redo} {how}"
     else:
-        return (f"the keep-off point is {place.distance:.2f} m from the line: neither on it nor clearly on "
+        return (f"the keep-off point {at} is {distance:.2f} m from the line: neither on it nor clearly on "
                 f"one side, so the kind is ambiguous; {redo} {how}")
     for name, q in others:
-        other = placement(line, q)
-        if kind == "wall" and other.distance >= rules.side_margin_m:
+        other = distance_to_line(line, q)
+        if kind == "wall" and other >= rules.side_margin_m:
             return (f"the keep-off indications disagree: the {method} keep-off point is on the line (a wall), "
-                    f"the {name} one {other.distance:.2f} m to its side (a split); {redo} in clear view")
-        if kind == "split" and other.distance <= rules.on_line_m:
+                    f"the {name} one {other:.2f} m to its side (a split); {redo} in clear view")
+        if kind == "split" and other <= rules.on_line_m:
             return (f"the keep-off indications disagree: the {method} keep-off point is to one side of the line "
                     f"(a split), the {name} one on it (a wall); {redo} in clear view")
     if kind == "wall":
@@ -154,7 +169,7 @@ def line_border(
     region = split.region(prior)
     passable = passable_cells(prior)
     for name, q in others:
-        if placement(split.polyline, q).distance < rules.side_margin_m:
+        if distance_to_line(split.polyline, q) < rules.side_margin_m:
             continue
         cx, cy = prior.cell_from_world(np.asarray(q, dtype=np.float64).reshape(1, 2))[0]
         if 0 <= cx < prior.width and 0 <= cy < prior.height and passable[cy, cx] and not region[cy, cx]:

@@ -12,7 +12,7 @@ from enum import Enum
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..core.border import Border
+    from ..core.kinds import TaughtBorder
 
 
 class TeachingState(Enum):
@@ -44,7 +44,7 @@ class Outcome:
     """The end of one teaching. ``border`` is set only for DONE; ``t`` is the session time (s)."""
 
     kind: OutcomeKind
-    border: Border | None
+    border: TaughtBorder | None
     reason: str
     t: float
 

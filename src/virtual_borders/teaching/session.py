@@ -33,14 +33,17 @@ import numpy as np
 
 from ..core.border import Border, KeepOffSide
 from ..core.camera import CameraMount
-from ..core.fusion import apply_border
+from ..core.fusion import apply_border, virtual_mask
 from ..core.geometry import FloatArray, Pose2D, point_in_polygon, point_segment_distances, wrap_angle
 from ..core.grid import OccupancyGrid
+from ..core.kinds import TaughtBorder
+from ..core.lines import wall_cells
 from ..errors import BorderError, TeachingError
 from .config import BorderSource, KeepOffMethod, TeachingConfig
 from .controller import STOP, FollowController, FollowMode, VelocityCommand
+from .curves import is_open_curve, line_border, line_from_path
 from .events import ACTIVE_STATES, IGNORED_PREFIX, Event, EventKind, Outcome, OutcomeKind, TeachingState
-from .extraction import extract_polygon
+from .extraction import extract_polygon, trim_closing_overshoot
 from .fusion import fuse_border_path
 from .keepoff import KeepOffObservation, keep_off_point
 from .machine import Action, TeachingMachine, Transition
@@ -110,11 +113,12 @@ class TeachingSession:
     """
 
     outcome: Outcome | None
-    border: Border | None
+    border: TaughtBorder | None
     posterior: OccupancyGrid | None
     record_started_t: float | None
     finished_t: float | None
     _polygon: FloatArray | None
+    _line: FloatArray | None
     _keepoff_obs: KeepOffObservation | None
     _final_pose: Pose2D | None
     _still_anchor: Pose2D | None
@@ -243,11 +247,17 @@ class TeachingSession:
         """Every pose (N, 4: t, x, y, theta) the session was given while recording (unthinned)."""
         return np.asarray(self._track, dtype=np.float64).reshape(-1, 4)
 
-    def border_variants(self) -> dict[tuple[BorderSource, KeepOffMethod], Border | str]:
+    def border_variants(self) -> dict[tuple[BorderSource, KeepOffMethod], TaughtBorder | str]:
         """Every (border source, keep-off method) combination built from this recording; a str is
         the reason that combination gives no border. Lets an evaluation compare the methods on
         one and the same trial."""
-        out: dict[tuple[BorderSource, KeepOffMethod], Border | str] = {}
+        out: dict[tuple[BorderSource, KeepOffMethod], TaughtBorder | str] = {}
+        if self._line is not None:
+            for source in BorderSource:
+                line = self._line_or_reason(source)
+                for method in KeepOffMethod:
+                    out[(source, method)] = line if isinstance(line, str) else self._make_line(line, method, t=0.0)
+            return out
         for source in BorderSource:
             polygon = self._polygon_or_reason(source)
             for method in KeepOffMethod:
@@ -270,6 +280,7 @@ class TeachingSession:
         self.record_started_t = None
         self.finished_t = None
         self._polygon = None
+        self._line = None
         self._keepoff_obs = None
         self._final_pose = None
         self._still_anchor = None
@@ -326,6 +337,13 @@ class TeachingSession:
             self._keepoff_obs = None
             self._final_pose = pose
             self._still_anchor, self._still_since = None, t
+            if self._is_open_recording():
+                line = self._line_or_reason(self.config.border_source)
+                if isinstance(line, str):
+                    self._fail(t, line)
+                else:
+                    self._line = line
+                return
             polygon = self._polygon_or_reason(self.config.border_source)
             if isinstance(polygon, str):
                 self._fail(t, polygon)
@@ -337,6 +355,7 @@ class TeachingSession:
             self._track.clear()
             self._pending = None
             self._polygon = None
+            self._line = None
             self._keepoff_obs = None
             self.border = self.posterior = None
             self.outcome = Outcome(OutcomeKind.CANCELLED, None, tr.note, t)
@@ -350,6 +369,7 @@ class TeachingSession:
         self.outcome = None
         self.border = self.posterior = None
         self._polygon = None
+        self._line = None
         self._keepoff_obs = None
 
     def _note_target(self, t: float, pose: Pose2D | None, target: Target | None) -> Event | None:
@@ -461,6 +481,9 @@ class TeachingSession:
 
     def _decide(self, t: float) -> None:
         """KEEP_OFF has ended: make the border, check that its side is certain, then back off."""
+        if self._line is not None:
+            self._decide_line(t, self._line)
+            return
         if self._polygon is None:  # END_RECORD failed already; cannot happen in KEEP_OFF
             self._fail(t, "no border polygon")
             return
@@ -478,6 +501,73 @@ class TeachingSession:
         self._pending = made
         self._back_off_since, self._blocked_since = t, None
         self._machine.back_off()
+
+    def _decide_line(self, t: float, line: FloatArray) -> None:
+        """An open curve: a wall or a split from where red was shown (``teaching.curves``, whose
+        side rules replace the polygon's), merged at once. The robot stands at the line's end;
+        backing off a line is not implemented, so the outcome says when the robot's disc
+        overlaps the cells just kept off."""
+        made = self._make_line(line, self.config.keep_off_method, t)
+        if isinstance(made, str):
+            self._fail(t, made)
+            return
+        note = None
+        pose = self._final_pose
+        if pose is not None and self._prior is not None:
+            radius = self.config.controller.robot_radius_m
+            disc = wall_cells(self._prior, np.array([[pose.x, pose.y], [pose.x, pose.y]]), 2.0 * radius)
+            if bool((virtual_mask(self._prior, [made]) & disc).any()):
+                note = "the robot stands on the cells just kept off; move it off before navigating"
+        self._merge(t, made, note)
+
+    def _make_line(self, line: FloatArray, method: KeepOffMethod, t: float) -> TaughtBorder | str:
+        obs = self._keepoff_obs
+        if obs is None:
+            return "no keep-off indication: the target was not seen after the recording ended"
+        final = self._final_pose or obs.robot
+        seed = keep_off_point(method, obs, final, self.mount)
+        others = [(m.value, keep_off_point(m, obs, final, self.mount)) for m in KeepOffMethod if m is not method]
+        meta: dict[str, Any] = {
+            "border_source": self.config.border_source.value,
+            "keep_off_method": method.value,
+            "keep_off_point": [float(v) for v in seed],
+            "record_started_t": self.record_started_t,
+            "finished_t": self.finished_t,
+            "recorded_poses": len(self._recorder),
+            "marker_trail_points": len(self._trail),
+        }
+        made = line_border(line, seed, self._prior, self.config.lines, others=others, method=method.value,
+                           value=self.config.border_value, created=t, source="teaching", meta=meta)
+        return made
+
+    def _is_open_recording(self) -> bool:
+        """Whether the recording is an open curve: its end (after cutting a closing overshoot)
+        ``lines.open_distance_m`` or more from its start."""
+        path = self._path_for(self.config.border_source)
+        path = trim_closing_overshoot(path, self.config.close_loop_distance_m)
+        return is_open_curve(path, self.config.lines.open_distance_m)
+
+    def _line_or_reason(self, source: BorderSource) -> FloatArray | str:
+        path = self._path_for(source)
+        robot = self._recorder.path
+        if len(robot) and len(path) > 2:
+            # The line ends where the robot stopped: the person held the cube on past the end to
+            # bring it there, and that stretch of the trail is not part of the line.
+            end = robot[-1]
+            k = int(np.argmin(np.hypot(*(path - end).T)))
+            if float(np.hypot(*(path[k] - end))) <= self.config.controller.stop_distance_m + 0.1:
+                path = np.vstack([path[: k + 1], end.reshape(1, 2)])
+            # And it begins where the robot stood when blue was shown (the cube was already
+            # ahead of it, so the trail begins a lead's length into the line).
+            start = robot[0]
+            k = int(np.argmin(np.hypot(*(path - start).T)))
+            reach = self.config.controller.stop_distance_m + 0.5
+            if k < len(path) - 1 and float(np.hypot(*(path[k] - start))) <= reach:
+                path = np.vstack([start.reshape(1, 2), path[k:]])
+        try:
+            return line_from_path(path, self.config.lines.simplify_m, _SOURCE_NAMES[source])
+        except BorderError as exc:
+            return str(exc)
 
     def _side_doubt(self, border: Border) -> str | None:
         """Why the keep-off side is not certain, or None: the keep-off point too near the border,
@@ -582,7 +672,7 @@ class TeachingSession:
             return STOP
         return self._controller.drive(t, want, limit)
 
-    def _merge(self, t: float, border: Border, note: str | None) -> None:
+    def _merge(self, t: float, border: TaughtBorder, note: str | None) -> None:
         self._pending = None
         self.border = border
         if self._prior is not None:
@@ -613,6 +703,17 @@ class TeachingSession:
         self._machine.end(OutcomeKind.FAILED)
         self.border = self.posterior = None
         self.outcome = Outcome(OutcomeKind.FAILED, None, reason, t)
+
+    def _path_for(self, source: BorderSource) -> FloatArray:
+        """The recorded path of ``source`` (the fused one needs the trail; without one, the
+        robot's path)."""
+        if source is BorderSource.ROBOT_PATH:
+            return self._recorder.path
+        if source is BorderSource.MARKER_TRAIL:
+            return self._trail.points
+        if len(self._trail) < 3:
+            return self._recorder.path
+        return fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion)
 
     def _polygon_or_reason(self, source: BorderSource) -> FloatArray | str:
         if self.finished_t is None:

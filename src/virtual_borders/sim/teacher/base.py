@@ -183,6 +183,10 @@ class TeacherConfig:
     face_angle_tau_s: float = 2.0
     keep_off_offset_m: float = 0.5
     keep_off_noise_m: float = 0.03
+    # Red for a split: ``line_keep_off_offset_m`` to the keep-off side of the point
+    # ``line_keep_off_back_m`` straight on from the line's end (see ``teaching.curves``).
+    line_keep_off_offset_m: float = 0.8
+    line_keep_off_back_m: float = 0.3
     view_margin_deg: float = 7.0
     max_range_m: float = 2.2
     hide_at_s: float | None = None
@@ -201,6 +205,8 @@ class TeacherConfig:
             "placement_tau_s",
             "face_angle_tau_s",
             "keep_off_offset_m",
+            "line_keep_off_offset_m",
+            "line_keep_off_back_m",
             "max_range_m",
             "stall_wait_s",
         )
@@ -306,9 +312,23 @@ class Corner:
 
 class BorderPath:
     """The closed border as an arc-length parametrised path walked twice from vertex 0, sampled
-    every ``spacing`` metres, with its corners (turns sharper than ``corner_angle_deg``)."""
+    every ``spacing`` metres, with its corners (turns sharper than ``corner_angle_deg``).
+    ``closed`` False: an open line (a wall or a split) walked once from its first point to its
+    last (the final corner), the path going on straight beyond the end for ``beyond_m`` (where
+    the cube is held past the end)."""
 
-    def __init__(self, polygon: FloatArray, corner_angle_deg: float = 30.0, spacing: float = 0.01) -> None:
+    def __init__(
+        self,
+        polygon: FloatArray,
+        corner_angle_deg: float = 30.0,
+        spacing: float = 0.01,
+        closed: bool = True,
+        beyond_m: float = 1.0,
+    ) -> None:
+        self.closed = closed
+        if not closed:
+            self._open(np.asarray(polygon, dtype=np.float64), corner_angle_deg, spacing, beyond_m)
+            return
         poly = distinct_vertices(polygon)
         self.polygon = poly
         self.length = perimeter(poly)
@@ -335,6 +355,38 @@ class BorderPath:
             sharp = turn > math.radians(corner_angle_deg)
             if final or sharp:
                 corners.append(Corner(float(vertex_s[i]), poly[i % len(poly)].copy(), e_in, e_out, final, sharp))
+        self.corners = tuple(corners)
+        self.first_direction = units[0]
+
+    def _open(self, line: FloatArray, corner_angle_deg: float, spacing: float, beyond_m: float) -> None:
+        line = distinct_vertices(line)
+        self.polygon = line
+        self.length = perimeter(line, closed=False)
+        one = resample_polyline(line, spacing, closed=False)
+        edges = np.diff(line, axis=0)
+        units = edges / np.hypot(*edges.T)[:, None]
+        ext = line[-1] + units[-1] * np.arange(spacing, beyond_m + spacing / 2, spacing)[:, None]
+        pts = np.vstack([one, ext])
+        seg = np.hypot(*np.diff(pts, axis=0).T)
+        self.s = np.concatenate([[0.0], np.cumsum(seg)])
+        self.points = pts
+        tangent = np.gradient(pts, axis=0)
+        tangent /= np.maximum(np.hypot(*tangent.T), 1e-12)[:, None]
+        self.tangent = tangent
+        # "Inward" of an open line: its left (the walking direction turned by +90 degrees).
+        self.inward = np.column_stack([-tangent[:, 1], tangent[:, 0]])
+        vertex_s = np.concatenate([[0.0], np.cumsum(np.hypot(*edges.T))])
+        corners = []
+        for i in range(1, len(line)):
+            e_in = units[i - 1]
+            final = i == len(line) - 1
+            e_out = e_in if final else units[i]
+            turn = abs(wrap_angle(math.atan2(e_out[1], e_out[0]) - math.atan2(e_in[1], e_in[0])))
+            sharp = final or turn > math.radians(corner_angle_deg)
+            if final or sharp:
+                # The end is a corner to stop on: the person holds the cube past it until the
+                # robot stands on it, then shows red.
+                corners.append(Corner(float(vertex_s[i]), line[i].copy(), e_in, e_out, final, sharp))
         self.corners = tuple(corners)
         self.first_direction = units[0]
 
@@ -392,9 +444,16 @@ class Teacher:
         robot_stop_m: float = 0.5,
         cancel_at_s: float | None = None,
         free_at: Callable[[FloatArray], bool] | None = None,
+        kind: str = "polygon",
+        line_side: str = "",
     ) -> None:
         self.config = config
-        self.path = BorderPath(border, config.corner_angle_deg)
+        # ``kind`` wall or split: ``border`` is an open line walked once; ``line_side`` (left or
+        # right of the walking direction) is the side a split keeps off.
+        self.kind = kind
+        self.line_side = line_side
+        closed = kind == "polygon"
+        self.path = BorderPath(border, config.corner_angle_deg, closed=closed)
         self.keep_off = keep_off
         self.cube = cube
         self.view = view
@@ -571,7 +630,10 @@ class Teacher:
         else:
             desired = self._pos
         target = self.view.clamp(robot, desired)
-        if self.holds_on_free_floor:
+        # Red for a line is carried from the hold past the line's end (perhaps in a wall) along
+        # the floor, where the robot keeps seeing it.
+        showing_line_side = not self.path.closed and self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD)
+        if self.holds_on_free_floor or showing_line_side:
             target = self._on_free_floor(robot, target)
         self._walk_to(target, dt)
         point = self._keep_off_point
@@ -691,10 +753,36 @@ class Teacher:
         rot = rz @ self._orientations[self.colour]
         return CubePose(float(pos[0]), float(pos[1]), self._height(robot, pos), rot)
 
+    def _choose_line_keep_off_point(self, robot: FloatArray) -> FloatArray:
+        """Red for an open line (see ``teaching.curves``), near the end where the robot stands
+        and in front of it, so it turns little: a wall's where the cube is when red is shown
+        (held straight on from the end, the robot stopped short of it); a split's
+        ``line_keep_off_offset_m`` to the keep-off side of the point ``line_keep_off_back_m``
+        straight on from the end, nearer the end or back along the line where that point is not
+        free floor."""
+        cfg = self.config
+        path = self.path
+        if self.kind == "wall" and self._pos is not None:
+            # Red shown where the person stopped: straight ahead of the robot, on the line's
+            # continuation (in a doorway, at the jamb the line ends at).
+            return np.asarray(self._pos, dtype=np.float64).copy()
+        noise = cfg.keep_off_noise_m * self._normal(2)
+        end = path.polygon[-1]
+        ahead = path.tangent[path.index(path.length)]
+        left = np.array([-ahead[1], ahead[0]])
+        side = 0.0 if self.kind == "wall" else (1.0 if self.line_side == "left" else -1.0)
+        for along in (cfg.line_keep_off_back_m, 0.5 * cfg.line_keep_off_back_m, 0.0, -0.5 * cfg.line_keep_off_back_m):
+            p = end + along * ahead + side * cfg.line_keep_off_offset_m * left + noise
+            if self._standable(p) and float(np.hypot(*(p - robot))) >= self.view.min_range_m + 0.1:
+                return np.asarray(p, dtype=np.float64)
+        return np.asarray(end + cfg.line_keep_off_back_m * ahead + side * cfg.line_keep_off_offset_m * left)
+
     def _choose_keep_off_point(self, robot: FloatArray) -> FloatArray:
         """A point ``keep_off_offset_m`` off the border on the keep-off side, as near the cube as
         possible (the robot stands at the border's first vertex and turns towards it), but far
         enough from the robot that the camera sees the cube's side, not mostly its top."""
+        if not self.path.closed:
+            return self._choose_line_keep_off_point(robot)
         assert self._pos is not None
         cfg = self.config
         min_gap = self.view.min_range_m + 0.15

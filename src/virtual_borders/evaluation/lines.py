@@ -1,0 +1,185 @@
+"""The line-border evaluation: walls and splits taught with the cube in simulation.
+
+Six line borders (``LINE_BORDERS``): three splits and two walls across the built-in lab, and a
+split of the tb3_sandbox arena (a map of nav2_bringup, shipped in the package), each line drawn
+short of the walls (the teaching extends its ends to them). Each is taught in ``trials``
+trials (start pose and seed vary) and scored:
+
+* a split by its **region IoU**: the cells the learned split keeps off against those the true
+  split keeps off (the true line with its ends extended to the walls by the same rules);
+* a wall by whether it **closes the opening** (the two probe points either side of it, joined by
+  a free 4-connected path on the prior, are not on the posterior) and by the **deviation** of
+  the taught line (as taught, its ends not extended) from the true one (mean and max, m).
+
+A failed teaching scores region IoU 0 and "not closed". Run with ``vborders evaluate-lines``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
+from ..sim.runner import TrialResult, run_scenario
+from ..sim.scenario import scenario_from_dict
+
+
+@dataclass(frozen=True)
+class LineBorder:
+    """One line border of the evaluation: ``line`` (N, 2) m, ``kind`` wall or split, ``side``
+    (left or right, splits), the robot's ``starts`` (x, y, yaw) per trial, and for walls two
+    ``probes`` either side of the opening."""
+
+    name: str
+    map: str
+    kind: str
+    line: tuple[tuple[float, float], ...]
+    starts: tuple[tuple[float, float, float], ...]
+    side: str = ""
+    probes: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+
+# The TurtleBot3 sandbox of nav2_bringup, shipped in the package (data/maps/PROVENANCE.txt).
+TB3_SANDBOX = "package:maps/tb3_sandbox.yaml"
+
+
+def map_reference(name: str) -> str:
+    """A line border's map for the scenario: lab, or the path of a map shipped in the package."""
+    if name.startswith("package:"):
+        return str(resources.files("virtual_borders") / "data" / name.removeprefix("package:"))
+    return name
+
+
+LINE_BORDERS: tuple[LineBorder, ...] = (
+    LineBorder("lab_split_left", "lab", "split", ((3.5, 0.5), (3.5, 2.9)),
+               ((4.5, 1.0, math.pi), (4.8, 1.6, 2.5), (4.2, 2.2, -2.5), (5.0, 1.2, 3.0), (4.4, 0.8, 2.0)),
+               side="left"),
+    LineBorder("lab_split_right", "lab", "split", ((2.6, 0.5), (2.6, 2.7)),
+               ((1.5, 1.0, 0.0), (1.3, 1.8, 0.3), (1.7, 2.3, -0.4), (1.2, 1.3, 0.5), (1.8, 0.9, 0.8)),
+               side="right"),
+    LineBorder("lab_split_lengthwise", "lab", "split", ((1.0, 1.75), (5.0, 1.75)),
+               ((1.0, 0.9, 1.6), (1.5, 0.8, 2.0), (0.9, 2.5, -1.6), (2.0, 2.6, -2.5), (1.6, 1.0, 1.2)),
+               side="right"),
+    LineBorder("lab_wall_across", "lab", "wall", ((4.0, 0.6), (4.0, 2.6)),
+               ((5.0, 1.2, math.pi), (4.9, 2.0, 2.8), (5.1, 1.6, -2.8), (4.8, 1.0, 2.6), (5.0, 2.3, 3.1)),
+               probes=((3.0, 1.5), (5.0, 1.5))),
+    LineBorder("tb3_split_arena", TB3_SANDBOX, "split", ((-1.0, -1.7), (1.0, -1.7)),
+               ((-1.6, -1.35, -0.3), (-1.5, -1.6, 0.2), (-1.4, -1.75, -0.6), (-1.7, -1.5, 0.0), (-1.3, -1.45, 0.4)),
+               side="right"),
+    LineBorder("lab_wall_lengthwise", "lab", "wall", ((1.5, 2.2), (4.5, 2.2)),
+               ((1.4, 1.2, 1.6), (1.0, 1.0, 1.2), (2.0, 1.2, 2.0), (1.2, 2.7, -1.6), (2.5, 2.6, -2.6)),
+               probes=((3.0, 1.2), (3.0, 2.7))),
+)
+
+
+@dataclass(frozen=True)
+class LineTrial:
+    """One scored trial: ``region_iou`` (splits), ``closed`` (walls), ``deviation_m`` (mean, max)."""
+
+    border: str
+    kind: str
+    trial: int
+    success: bool
+    reason: str
+    learned_kind: str | None
+    region_iou: float
+    closed: bool | None
+    deviation_m: tuple[float, float] | None
+    sim_time_s: float
+
+
+def line_scenario(border: LineBorder, trial: int, interface: str, style: str) -> dict[str, Any]:
+    """The scenario document of trial ``trial`` (0-based) of ``border``."""
+    doc: dict[str, Any] = {
+        "name": f"{border.name}_{trial + 1}",
+        "map": map_reference(border.map),
+        "kind": border.kind,
+        "border": [list(p) for p in border.line],
+        "start_pose": list(border.starts[trial % len(border.starts)]),
+        "seed": 1000 + trial,
+        "interface": interface,
+        "teacher": {"style": style},
+        "time_limit_s": 300,
+    }
+    if border.kind == "split":
+        doc["keep_off"] = border.side
+    return doc
+
+
+def opening_closed(prior: OccupancyGrid, posterior: OccupancyGrid, probes: tuple[tuple[float, float], ...]) -> bool:
+    """Whether the probes, joined by a free 4-connected path on the prior, are not on the posterior."""
+
+    def joined(grid: OccupancyGrid) -> bool:
+        d = grid.data
+        labels, _ = ndimage.label((d >= 0) & (d < OCCUPIED_THRESHOLD))
+        cells = grid.cell_from_world(np.asarray(probes, dtype=np.float64))
+        ids = {int(labels[cy, cx]) for cx, cy in cells}
+        return len(ids) == 1 and 0 not in ids
+
+    return joined(prior) and not joined(posterior)
+
+
+def score(border: LineBorder, trial: int, result: TrialResult) -> LineTrial:
+    learned = result.border if result.success else None
+    closed = None
+    if border.kind == "wall" and border.probes is not None:
+        closed = learned is not None and opening_closed(result.prior, result.posterior, border.probes)
+    iou = result.region_iou if learned is not None and border.kind == "split" else 0.0
+    return LineTrial(border.name, border.kind, trial + 1, bool(result.success), str(result.reason),
+                     None if learned is None else learned.kind, float(iou), closed,
+                     result.border_deviation_m if learned is not None else None, float(result.sim_time_s))
+
+
+def evaluate_lines(
+    trials: int = 5,
+    interface: str = "ideal",
+    style: str = "walk",
+    borders: tuple[LineBorder, ...] = LINE_BORDERS,
+    progress: Callable[[LineTrial], None] | None = None,
+) -> list[LineTrial]:
+    """Teach every line border ``trials`` times; the scored trials in order."""
+    out = []
+    for border in borders:
+        for k in range(trials):
+            result = run_scenario(scenario_from_dict(line_scenario(border, k, interface, style), base_dir=Path.cwd()))
+            row = score(border, k, result)
+            out.append(row)
+            if progress is not None:
+                progress(row)
+    return out
+
+
+def line_table(rows: list[LineTrial]) -> str:
+    """The markdown table: per border, successes, mean / min region IoU (splits), openings closed
+    (walls) and the mean / max line deviation."""
+    lines = [
+        "| border | kind | trials | success | region IoU mean (min) | opening closed | line deviation mean / max |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    names = list(dict.fromkeys(r.border for r in rows))
+    for name in names:
+        rs = [r for r in rows if r.border == name]
+        kind = rs[0].kind
+        ok = sum(r.success for r in rs)
+        if kind == "split":
+            ious = [r.region_iou for r in rs]
+            iou = f"{np.mean(ious):.3f} ({min(ious):.3f})"
+            closed = "–"
+        else:
+            iou = "–"
+            closed = f"{sum(bool(r.closed) for r in rs)} / {len(rs)}"
+        devs = [r.deviation_m for r in rs if r.deviation_m is not None]
+        dev = f"{100 * np.mean([d[0] for d in devs]):.1f} / {100 * max(d[1] for d in devs):.1f} cm" if devs else "–"
+        lines.append(f"| {name} | {kind} | {len(rs)} | {ok} / {len(rs)} | {iou} | {closed} | {dev} |")
+    fails = [r for r in rows if not r.success]
+    if fails:
+        lines.append("")
+        lines.append("Failed trials: " + "; ".join(f"{r.border} #{r.trial}: {r.reason}" for r in fails))
+    return "\n".join(lines) + "\n"

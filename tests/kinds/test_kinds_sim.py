@@ -1,0 +1,109 @@
+"""Teaching open curves in the simulator: scenarios with ``kind:``, the teacher models walking an
+open line and showing red beside it (split) or where it stopped (wall), the session's decision."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from virtual_borders import Split, Wall
+from virtual_borders.errors import ConfigError
+from virtual_borders.sim.runner import run_scenario
+from virtual_borders.sim.scenario import scenario_from_dict
+
+# Across the lab at x = 3.5 m, 0.5 m short of the bottom wall and 0.6 m short of the top one.
+LINE = [[3.5, 0.5], [3.5, 2.9]]
+
+
+def scenario(kind: str, style: str = "walk", **extra: Any) -> dict[str, Any]:
+    doc: dict[str, Any] = {
+        "map": "lab",
+        "kind": kind,
+        "border": LINE,
+        "start_pose": [4.5, 1.0, math.pi],
+        "interface": "ideal",
+        "teacher": {"style": style},
+        "seed": 3,
+    }
+    doc.update(extra)
+    return doc
+
+
+@pytest.mark.parametrize("style", ["walk", "guide"])
+def test_teaching_a_split_in_the_simulator(style: str) -> None:
+    result = run_scenario(scenario_from_dict(scenario("split", style, keep_off="left")))
+    assert result.success, result.reason
+    border = result.border
+    assert isinstance(border, Split) and result.side_correct
+    # The learned region is the room left of the line, as the true one.
+    assert result.region_iou > 0.9
+    truth = result.true_border
+    assert isinstance(truth, Split)
+    region = border.region(result.prior)
+    centres = result.prior.world_from_cell(np.argwhere(region)[:, ::-1])
+    assert np.median(centres[:, 0]) < 3.5
+    assert result.border_deviation_m is not None and result.border_deviation_m[0] < 0.15
+
+
+def test_teaching_a_wall_in_the_simulator() -> None:
+    result = run_scenario(scenario_from_dict(scenario("wall")))
+    assert result.success, result.reason
+    assert isinstance(result.border, Wall) and result.side_correct
+    # Extended to both walls of the room: no free 4-connected path from left to right any more.
+    from scipy import ndimage
+
+    post = result.posterior.data
+    labels, _ = ndimage.label((post >= 0) & (post < 65))
+    (lx, ly), (rx, ry) = result.prior.cell_from_world(np.array([[2.5, 1.5], [4.5, 1.5]]))
+    assert labels[ly, lx] != labels[ry, rx]
+
+
+def test_red_between_on_the_line_and_beside_it_fails_as_ambiguous() -> None:
+    doc = scenario("split", keep_off="left", teacher={"style": "walk", "line_keep_off_offset_m": 0.3})
+    result = run_scenario(scenario_from_dict(doc))
+    assert not result.success
+    assert result.reason.startswith("failed:") and "ambiguous" in result.reason
+
+
+@pytest.mark.parametrize(
+    ("extra", "words"),
+    [
+        ({"kind": "split"}, "left or right"),
+        ({"kind": "split", "keep_off": "inside"}, "left or right"),
+        ({"kind": "wall", "keep_off": "left"}, "a wall keeps off its line"),
+        ({"kind": "curve"}, "polygon, wall or split"),
+        ({"kind": "wall", "border": [[1.0, 1.0], [1.5, 1.2]]}, "at least 1 m"),
+    ],
+)
+def test_line_scenario_errors_name_the_key(extra: dict[str, Any], words: str) -> None:
+    doc = scenario("wall")
+    doc.update(extra)
+    with pytest.raises(ConfigError, match=words):
+        scenario_from_dict(doc)
+
+
+def test_the_line_border_table_scores_splits_and_walls(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from virtual_borders.cli import main
+    from virtual_borders.evaluation.lines import LINE_BORDERS, evaluate_lines, line_table, opening_closed
+
+    assert len(LINE_BORDERS) >= 5 and {b.kind for b in LINE_BORDERS} == {"split", "wall"}
+    picked = tuple(b for b in LINE_BORDERS if b.name in ("tb3_split_arena", "lab_wall_across"))
+    rows = evaluate_lines(trials=1, borders=picked)
+    by = {r.border: r for r in rows}
+    assert by["tb3_split_arena"].success and by["tb3_split_arena"].region_iou > 0.8
+    assert by["lab_wall_across"].success and by["lab_wall_across"].closed is True
+    table = line_table(rows)
+    assert "| tb3_split_arena | split | 1 | 1 / 1 |" in table and "| lab_wall_across | wall | 1 | 1 / 1 |" in table
+    # The probe rule: an unchanged map closes nothing.
+    from virtual_borders.sim.lab import build_lab
+
+    lab = build_lab().grid
+    assert not opening_closed(lab, lab, ((3.0, 1.5), (5.0, 1.5)))
+    # The command writes the table and the CSV (a 1-trial run of every border is too slow here:
+    # --trials 0 is refused before any work).
+    assert main(["evaluate-lines", "--trials", "0", "--out", str(tmp_path)]) == 2
+    assert "--trials" in capsys.readouterr().err
