@@ -27,7 +27,7 @@ from virtual_borders.ros.teach import (
     teach_param_specs,
     teach_params,
 )
-from virtual_borders.teaching.config import BorderSource, KeepOffMethod
+from virtual_borders.teaching.config import BorderSource, KeepOffMethod, TeachingConfig
 from virtual_borders.teaching.events import Event, EventKind, OutcomeKind, TeachingState
 
 DT = 0.1
@@ -105,7 +105,8 @@ def test_default_parameters() -> None:
     assert (p.map_frame, p.base_frame, p.stale_timeout) == ("map", "base_link", 0.5)
     assert p.prior_map_yaml is None and p.output_yaml is None and p.camera_frame == ""
     assert p.teaching.keep_off_method is KeepOffMethod.EXACT
-    assert p.teaching.border_source is BorderSource.ROBOT_PATH
+    # The ROS default is the teaching layer's default source.
+    assert p.teaching.border_source is TeachingConfig().border_source
     assert p.teaching.done_after_still_s == 10.0
     assert p.mount == CameraMount()
 

@@ -24,6 +24,9 @@ INTRINSICS = CameraIntrinsics(640, 480, 500.0, 500.0, 320.0, 240.0)
 class FakeInterface:
     """Observation = (event kinds, target in the robot frame or None)."""
 
+    def reset(self) -> None:
+        """Nothing to forget (the session resets its interface with the teaching)."""
+
     def observe(self, t: float, observation: object) -> InterfaceOutput:
         kinds, target = observation  # type: ignore[misc]
         events = tuple(Event(k, t, "test") for k in kinds)
