@@ -110,7 +110,7 @@ def scaling_table(repeat: int) -> None:
         radius = side * math.sqrt(0.44 / math.pi)
         a = np.zeros(grid.shape, np.int8)
         b = np.ones(grid.shape, np.int8)
-        floor = min_ms(lambda: np.maximum(a, b, out=a), repeat)
+        floor = min_ms(lambda a=a, b=b: np.maximum(a, b, out=a), repeat)
         for n in (100, 2000, 20000):
             t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
             poly = np.column_stack([side / 2 + radius * np.cos(t), side / 2 + radius * np.sin(t)])
@@ -119,9 +119,10 @@ def scaling_table(repeat: int) -> None:
             # Interleaved, so that load from other processes hits both alike.
             ours, full, cv = [], [], []
             for _ in range(repeat):
-                ours.append(min_ms(lambda: rasterize_window(poly, grid), 1))
-                full.append(min_ms(lambda: rasterize(poly, grid), 1))
-                cv.append(min_ms(lambda: cv2.fillPoly(img, pts, 1), 1))
+                # Default arguments bind this iteration's values (ruff B023).
+                ours.append(min_ms(lambda poly=poly, grid=grid: rasterize_window(poly, grid), 1))
+                full.append(min_ms(lambda poly=poly, grid=grid: rasterize(poly, grid), 1))
+                cv.append(min_ms(lambda img=img, pts=pts: cv2.fillPoly(img, pts, 1), 1))
             o, f, c = min(ours), min(full), min(cv)
             print(f"| {n_cells}² | {n:,} | {o:.2f} ms | {f:.2f} ms | {c:.2f} ms | {floor:.2f} ms | {o / c:.2f}x |")
 
