@@ -17,6 +17,7 @@ separates 8-connected regions.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,13 +27,10 @@ from scipy.sparse.csgraph import connected_components
 
 from ..errors import BorderError
 from .geometry import FloatArray, as_points
-from .grid import OccupancyGrid
+from .grid import OCCUPIED_THRESHOLD, OccupancyGrid
 
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
-
-# A cell at or above this value is an obstacle (nav2's default lethal threshold, 0.65 of 100).
-OBSTACLE_THRESHOLD = 65
 
 # Candidate cells are widened by this many cells before the exact per-cell test, so that float
 # rounding in the candidate bounds can never drop a cell the exact test would keep.
@@ -54,10 +52,18 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     radius (the segment's stretch over that column's neighbourhood, widened by the radius), so
     the work follows the wall's area, not the map's or the bounding box's.
     """
+    mask = np.zeros(grid.shape, dtype=bool)
+    for rows, cols in wall_index_chunks(grid, polyline, width):
+        mask[rows, cols] = True
+    return mask
+
+
+def wall_index_chunks(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> Iterator[tuple[IntArray, IntArray]]:
+    """The cells of ``wall_cells`` as (rows, cols) index arrays, chunk by chunk (a cell may come
+    more than once): fusion merges a wall through them, so its cost follows the wall's area and
+    never touches the rest of the map."""
     uv = _polyline_cells(grid, polyline, "wall")
     radius = _radius_cells(grid, width)
-    mask = np.zeros(grid.shape, dtype=bool)
-    flat = mask.reshape(-1)
     a, b = uv[:-1], uv[1:]
     # Chunks of segments bound the candidate arrays (a few million entries) for wide walls.
     budget = 2_000_000
@@ -67,10 +73,8 @@ def wall_cells(grid: OccupancyGrid, polyline: ArrayLike, width: float) -> BoolAr
     while start < len(a):
         stop = int(np.searchsorted(cum, (cum[start - 1] if start else 0.0) + budget, side="right"))
         stop = max(stop, start + 1)
-        rows, cols = _wall_candidates(grid, a[start:stop], b[start:stop], radius)
-        flat[rows * grid.width + cols] = True
+        yield _wall_candidates(grid, a[start:stop], b[start:stop], radius)
         start = stop
-    return mask
 
 
 def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
@@ -92,7 +96,9 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
     with np.errstate(divide="ignore", invalid="ignore"):
         t1 = (uc - (radius + _SLACK) - sau) / sdu
         t2 = (uc + (radius + _SLACK) - sau) / sdu
-    vertical = sdu == 0
+    # A (nearly) vertical segment takes its whole v-range: a superset, so always safe. Dividing
+    # by a denormal du (a map origin rotated by ~1e-274 rad) would overflow the bounds instead.
+    vertical = np.abs(sdu) < 1e-9
     tlo = np.where(vertical, 0.0, np.clip(np.minimum(t1, t2), 0.0, 1.0))
     thi = np.where(vertical, 1.0, np.clip(np.maximum(t1, t2), 0.0, 1.0))
     va, vb = sav + tlo * sdv, sav + thi * sdv
@@ -193,7 +199,7 @@ class Extension:
 
 
 def extend_ends(
-    grid: OccupancyGrid, polyline: ArrayLike, max_m: float, threshold: int = OBSTACLE_THRESHOLD
+    grid: OccupancyGrid, polyline: ArrayLike, max_m: float, threshold: int = OCCUPIED_THRESHOLD
 ) -> tuple[FloatArray, Extension]:
     """The polyline with each end extended along its end direction (the last segment's, pointing
     outwards) to the first obstacle cell (value >= ``threshold``) the ray enters, at most
@@ -258,7 +264,7 @@ def _ray_to_obstacle(
 # Splits.
 
 
-def passable_cells(grid: OccupancyGrid, threshold: int = OBSTACLE_THRESHOLD) -> BoolArray:
+def passable_cells(grid: OccupancyGrid, threshold: int = OCCUPIED_THRESHOLD) -> BoolArray:
     """Cells a split's fill may enter: known (>= 0) and below the obstacle threshold."""
     d = grid.data
     return (d >= 0) & (d < threshold)
@@ -269,7 +275,7 @@ def split_region(
     polyline: ArrayLike,
     seed: ArrayLike,
     connectivity: int = 4,
-    threshold: int = OBSTACLE_THRESHOLD,
+    threshold: int = OCCUPIED_THRESHOLD,
 ) -> BoolArray:
     """Boolean mask (H, W) of the cells reachable from ``seed`` (map frame) over passable cells
     (see ``passable_cells``) without entering the polyline's supercover (``line_cells``), moving
