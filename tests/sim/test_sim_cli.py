@@ -129,3 +129,18 @@ def test_simulate_rejects_a_trial_out_of_range(tmp_path: Path, capsys: pytest.Ca
     assert main(["simulate", str(scenario), "--trial", "1", "--out", str(tmp_path / "out")]) == 2
     assert "expected a list of trials for --trial 1, got none" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_refused_scenario_leaves_no_output_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # Before the fix the output folder was created before the scenario's map was loaded, so
+    # every refusal left an empty folder behind.
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text(
+        "name: missing_map\nmap: missing.yaml\nstart_pose: [1.0, 1.0, 0.0]\n"
+        "border: [[1.5, 1.0], [2.5, 1.0], [2.5, 2.0], [1.5, 2.0]]\nkeep_off: inside\n"
+    )
+    out = tmp_path / "out" / "run"
+    assert main(["simulate", str(scenario), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "missing.yaml" in err[0]
+    assert not (tmp_path / "out").exists()

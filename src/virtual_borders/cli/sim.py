@@ -76,11 +76,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _run(scenario: Any, out: Path, animation: bool, progress: bool) -> int:
-    from ..io.atomic import ensure_dir
+    from ..io.atomic import check_dir_creatable
     from ..sim.outputs import write_trial
     from ..sim.runner import run_scenario
 
-    ensure_dir(out)  # before the run: a bad --out must not cost the simulation
+    # Checked before the run (a bad --out must not cost the simulation), created only after it
+    # (a scenario refused on the way must leave no empty folder).
+    check_dir_creatable(out)
     bar = _progress_bar(scenario.name) if progress else None
     finished = False
     try:

@@ -61,3 +61,19 @@ def ensure_dir(path: str | os.PathLike[str]) -> Path:
     except OSError as exc:
         raise OutputError(f"{p}: cannot create the output folder ({exc.strerror or exc})") from None
     return p
+
+
+def check_dir_creatable(path: str | os.PathLike[str]) -> Path:
+    """Refuse, before any work, an output folder that could not be created (a file in the way,
+    no permission), without creating it: a run refused later must leave nothing behind."""
+    p = Path(path)
+    probe = p
+    while not probe.exists():
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if not probe.is_dir():
+        raise OutputError(f"{p}: cannot create the output folder ({probe} is not a folder)")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"{p}: cannot create the output folder ({probe} is not writable)")
+    return p
