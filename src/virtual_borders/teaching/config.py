@@ -160,6 +160,14 @@ class TeachingConfig:
     # overlap where a loop closes, a curl at a corner) and is cut off; a larger one makes the
     # border genuinely self-intersecting, and the teaching fails.
     max_crossing_loop_m2: float = 0.05
+    # Out-and-back excursions (a corner overshot and walked back, a step back, shuffling on the
+    # spot) are cut from the recorded path before simplification: a sub-path that returns to
+    # within ``retrace_width_m`` of where it left, its return leg that close to its outgoing one,
+    # each leg at most ``max_retrace_leg_m``. The width is about 2 sigma of the trail's noise
+    # (3 cm localization plus a few cm detection), well below a narrow border (a 0.3 m strip);
+    # the leg bounds what a person plausibly overshoots. 0 switches it off.
+    retrace_width_m: float = 0.08
+    max_retrace_leg_m: float = 1.0
     # The keep-off point must lie at least this far from the border, or the side is uncertain and
     # the teaching fails: about 3 sigma of amcl-like localization (3 cm) plus the cube's detected
     # position (a few cm at 1-2 m) plus half a map cell.
@@ -205,7 +213,10 @@ class TeachingConfig:
                 f"TeachingConfig.controller: expected a ControllerConfig, got {self.controller!r}"
             )
         _check_positive(
-            self, allow_zero=("close_loop_distance_m", "jump_slack_m", "jump_slack_rad", "back_off_margin_m")
+            self, allow_zero=(
+                "close_loop_distance_m", "jump_slack_m", "jump_slack_rad", "back_off_margin_m",
+                "retrace_width_m", "max_retrace_leg_m",
+            ),
         )
         if self.min_area_m2 > 0.5:
             raise ConfigError(

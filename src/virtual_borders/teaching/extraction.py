@@ -71,6 +71,66 @@ def trim_closing_overshoot(path: ArrayLike, close_distance: float) -> FloatArray
     return p.copy()
 
 
+def remove_retraces(path: ArrayLike, width_m: float, max_leg_m: float) -> FloatArray:
+    """The path (N, 2) with every out-and-back excursion cut out: a sub-path that leaves a point
+    and returns to within ``width_m`` of it, its return leg everywhere within ``width_m`` of its
+    outgoing leg, and each leg at most ``max_leg_m`` long.
+
+    A person who overshoots a corner and walks back, steps back and on again, or stands and
+    shuffles, leaves such a there-and-back in the trail (and the robot, following, in its path).
+    Closed as recorded it is a spike of no width: after simplification its two legs cross or
+    nearly do, and the border is refused as self-crossing. The excursion carries no border (the
+    line is where the person came back to), so it is replaced by the point it returned to.
+
+    Only retraced paths go: a genuine narrow part of a border (a strip ``w`` wide) has legs
+    ``w`` apart and survives whenever ``w > width_m``; the two lobes of a figure eight are far
+    from retracing each other, so the crossing is still judged (and refused) afterwards. The
+    scan is greedy from the start, taking at each point the longest excursion that qualifies,
+    so nested hesitations within an overshoot go with it.
+    """
+    p = as_points(path)
+    n = len(p)
+    if n < 4 or width_m <= 0 or max_leg_m <= 0:
+        return p.copy()
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+    keep: list[int] = []
+    i = 0
+    while i < n:
+        keep.append(i)
+        hi = int(np.searchsorted(s, s[i] + 2.0 * max_leg_m, side="right"))
+        j_next = i + 1
+        if hi > i + 2:
+            cand = np.arange(i + 2, hi)
+            # Returned near the start point, after travelling a real excursion (a few
+            # noisy steps on the spot need no cutting: simplification absorbs them).
+            ok = (np.hypot(*(p[cand] - p[i]).T) <= width_m) & (s[cand] - s[i] > 2.0 * width_m)
+            for j in cand[ok][::-1]:
+                if _retraces(p[i : j + 1], width_m):
+                    j_next = int(j)
+                    break
+        i = j_next
+    return p[keep].copy()
+
+
+def _retraces(sub: FloatArray, width_m: float) -> bool:
+    """Whether the sub-path ``sub`` goes out and comes back the same
+    way: split at its farthest point from the start, each leg lies within ``width_m`` of the
+    other."""
+    reach = np.hypot(*(sub - sub[0]).T)
+    far = int(np.argmax(reach))
+    # It went somewhere and came back: its tip is farther than ``width_m`` from both ends (a
+    # sub-path that only moves on along the line, or jitters on the spot, is not one).
+    if far == 0 or far == len(sub) - 1 or reach[far] <= width_m:
+        return False
+    if float(np.hypot(*(sub[far] - sub[-1]))) <= width_m:
+        return False
+    out, back = sub[: far + 1], sub[far:]
+    return bool(
+        np.all(point_segment_distances(back, out, closed=False) <= width_m)
+        and np.all(point_segment_distances(out, back, closed=False) <= width_m)
+    )
+
+
 def _first_crossing(p: FloatArray) -> tuple[int, int, FloatArray] | None:
     """The first proper crossing (i, j, point) of edges i and j > i + 1 of the closed polygon."""
     n = len(p)
@@ -125,10 +185,13 @@ def extract_polygon(
     close_distance_m: float = 0.0,
     what: str = "recorded path",
     max_loop_m2: float | None = None,
+    retrace_width_m: float = 0.0,
+    max_retrace_leg_m: float = 0.0,
 ) -> FloatArray:
     """The border polygon (M, 2), implicitly closed, from a recorded path (N, 2) in metres.
 
-    The path is trimmed of a closing overshoot (see ``trim_closing_overshoot``), closed, and
+    With ``retrace_width_m`` > 0 out-and-back excursions are first cut out (see
+    ``remove_retraces``). The path is trimmed of a closing overshoot (see ``trim_closing_overshoot``), closed, and
     simplified with RDP so that no recorded point is farther than ``tolerance_m`` from it.
     With ``max_loop_m2`` self-crossings are resolved by ``remove_small_loops`` (a genuine one
     raises); without it they are kept and fusion fills them by the even-odd rule. Raises
@@ -147,6 +210,8 @@ def extract_polygon(
             f"{what}: expected at least 3 distinct positions, got {n_distinct}; "
             "record for longer before finishing"
         )
+    if retrace_width_m > 0 and max_retrace_leg_m > 0:
+        p = remove_retraces(p, retrace_width_m, max_retrace_leg_m)
     trimmed = trim_closing_overshoot(p, close_distance_m)
     poly = simplify(distinct_vertices(trimmed), tolerance_m, closed=True)
     n_poly = len(np.unique(poly, axis=0))

@@ -637,6 +637,8 @@ class TeachingSession:
                 close_distance_m=cfg.close_loop_distance_m,
                 what=what,
                 max_loop_m2=cfg.max_crossing_loop_m2,
+                retrace_width_m=cfg.retrace_width_m,
+                max_retrace_leg_m=cfg.max_retrace_leg_m,
             )
         except TeachingError as exc:
             return str(exc)
