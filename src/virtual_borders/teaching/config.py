@@ -213,9 +213,14 @@ class TeachingConfig:
                 f"TeachingConfig.controller: expected a ControllerConfig, got {self.controller!r}"
             )
         _check_positive(
-            self, allow_zero=(
-                "close_loop_distance_m", "jump_slack_m", "jump_slack_rad", "back_off_margin_m",
-                "retrace_width_m", "max_retrace_leg_m",
+            self,
+            allow_zero=(
+                "close_loop_distance_m",
+                "jump_slack_m",
+                "jump_slack_rad",
+                "back_off_margin_m",
+                "retrace_width_m",
+                "max_retrace_leg_m",
             ),
         )
         if self.min_area_m2 > 0.5:
