@@ -423,3 +423,36 @@ def test_new_config_values_are_validated() -> None:
         ControllerConfig(stop_distance_m=0.4, min_stop_distance_m=0.5)
     with pytest.raises(ConfigError, match="robot_radius_m"):
         ControllerConfig(robot_radius_m=0.0)
+
+
+def _drive_at_the_wall(s: TeachingSession, iface: ScriptedInterface) -> float:
+    """Lead the robot at x = 3 m (the wall of ``_wall_grid``) and return how close it came."""
+    target = np.array([4.5, 2.5])
+    pose = Pose2D(1.0, 2.5, 0.0)
+    iface.push(Event(EventKind.GUIDE, 0.0))
+    dt = 0.05
+    closest = math.inf
+    for k in range(600):
+        iface.set_target(target_for(pose, target))
+        c = s.step(k * dt, pose, None).command
+        pose = Pose2D(pose.x + c.v * math.cos(pose.theta) * dt, pose.y + c.v * math.sin(pose.theta) * dt,
+                      pose.theta + c.omega * dt)
+        closest = min(closest, 3.0 - pose.x)
+    return closest
+
+
+def test_taught_borders_are_not_obstacles_to_the_guard() -> None:
+    # A second border is often taught along the edge of a first: the posterior (the prior the
+    # next border merges into) has the first one's cells occupied, but the guard must keep the
+    # robot off the physical map only, or it stalls beside the first border for good.
+    posterior = _wall_grid()  # here the "wall" stands for the kept-off cells of an earlier border
+    free = OccupancyGrid(np.zeros_like(posterior.data), posterior.resolution, posterior.origin)
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, TeachingConfig(), prior=posterior, obstacles=free)
+    assert _drive_at_the_wall(s, iface) < 0.1  # it follows the cube up to the border's edge
+    iface2 = ScriptedInterface()
+    guarded = TeachingSession(iface2, MOUNT, TeachingConfig(), prior=posterior)
+    assert _drive_at_the_wall(guarded, iface2) >= 0.2  # without the physical map it stops short
+    # A reset to the next posterior keeps the physical map.
+    s.reset(posterior)
+    assert _drive_at_the_wall(s, iface) < 0.1

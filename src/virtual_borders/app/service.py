@@ -189,7 +189,7 @@ class TeachingService:
         else:
             self.workspace.set_prior(grid)
         if self.session is not None and self.session.state not in ACTIVE:
-            self.session.reset(self.workspace.posterior)
+            self.session.reset(self.workspace.posterior, obstacles=self.workspace.prior)
         self._maybe_start()
         self._notify("borders", borders=self.border_rows(), reason="prior")
         return True
@@ -244,7 +244,10 @@ class TeachingService:
             return
         assert self.intrinsics is not None and self.mount is not None and self.workspace is not None
         iface = self._factory(self.intrinsics, self.mount)
-        self.session = TeachingSession(iface, self.mount, self.config.teaching, prior=self.workspace.posterior)
+        # The guard keeps the robot off the physical map only: taught borders are not obstacles.
+        self.session = TeachingSession(
+            iface, self.mount, self.config.teaching, prior=self.workspace.posterior, obstacles=self.workspace.prior
+        )
         self._notify("state", state=self.state_text())
 
     def check_frame_size(self, width: int, height: int) -> str:

@@ -133,7 +133,11 @@ class TeachingSession:
         config: TeachingConfig | None = None,
         prior: OccupancyGrid | None = None,
         resolution: float = 0.025,
+        obstacles: OccupancyGrid | None = None,
     ) -> None:
+        """``obstacles``: the physical map the obstacle guard keeps the robot off (default: the
+        first prior). Virtual borders are not obstacles: a second border is often taught along
+        the edge of a first one, which the robot must be able to follow."""
         if not (math.isfinite(resolution) and resolution > 0):
             raise TeachingError(f"session resolution: expected a number > 0 (m), got {resolution}")
         self.interface = interface
@@ -147,6 +151,7 @@ class TeachingSession:
         self._last_t: float | None = None
         self._guard: ObstacleGuard | None = None
         self._guard_for: OccupancyGrid | None = None
+        self._obstacles = obstacles if obstacles is not None else prior
         self._setup(prior)
 
     # ----------------------------------------------------------------- public state
@@ -189,8 +194,14 @@ class TeachingSession:
         """Queue an external event (e.g. a ROS cancel service); handled first in the next step."""
         self._queue.append(event)
 
-    def reset(self, prior: OccupancyGrid | None) -> None:
-        """Start afresh from ``prior`` (e.g. the last posterior): IDLE, nothing recorded."""
+    def reset(self, prior: OccupancyGrid | None, obstacles: OccupancyGrid | None = None) -> None:
+        """Start afresh from ``prior`` (e.g. the last posterior): IDLE, nothing recorded.
+        ``obstacles``: a new physical map for the guard (default: keep the one in use, unless it
+        no longer fits ``prior``)."""
+        if obstacles is not None:
+            self._obstacles = obstacles
+        elif prior is None or self._obstacles is None or not self._obstacles.same_geometry(prior):
+            self._obstacles = prior
         self._machine = TeachingMachine()
         self._controller.reset()
         self._queue.clear()
@@ -300,11 +311,12 @@ class TeachingSession:
         self._pending: Border | None = None
         self._back_off_since: float | None = None
         self._blocked_since: float | None = None
-        if prior is not None and prior is not self._guard_for:
+        obstacles = self._obstacles
+        if obstacles is not None and obstacles is not self._guard_for:
             c = self.config.controller
-            self._guard = ObstacleGuard(prior, c.robot_radius_m, c.obstacle_margin_m)
-            self._guard_for = prior
-        elif prior is None:
+            self._guard = ObstacleGuard(obstacles, c.robot_radius_m, c.obstacle_margin_m)
+            self._guard_for = obstacles
+        elif obstacles is None:
             self._guard = self._guard_for = None
 
     def _dispatch(self, event: Event, t: float, pose: Pose2D | None) -> Event:
@@ -362,10 +374,8 @@ class TeachingSession:
 
     def _begin_teaching(self) -> None:
         if self.outcome is not None and self.outcome.kind is OutcomeKind.DONE and self.posterior is not None:
+            # The next border merges into this one's posterior; the guard keeps the physical map.
             self._prior = self.posterior
-            c = self.config.controller
-            self._guard = ObstacleGuard(self._prior, c.robot_radius_m, c.obstacle_margin_m)
-            self._guard_for = self._prior
         self.outcome = None
         self.border = self.posterior = None
         self._polygon = None
