@@ -108,8 +108,8 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
           positive=True),
         P("keep_off_method", teach.keep_off_method.value, str, "keep-off point: exact (marker pose) "
           "or paper (distance along the heading)"),
-        P("border_source", teach.border_source.value, str, "polygon from robot_path (the paper) or "
-          "marker_trail"),
+        P("border_source", teach.border_source.value, str, "the border from fused (trail and "
+          "path combined, the default), robot_path (the paper) or marker_trail"),
         P("done_after_still", teach.done_after_still_s, float, "teaching ends when the robot has "
           "not moved this long in Keep Off", positive=True, unit="s"),
         P("target_lost_timeout", teach.target_lost_timeout_s, float, "keep heading for a lost "
