@@ -190,6 +190,11 @@ def _score_border(made: Any, method: Method, result: Any, unchanged: tuple[float
     from ..sim.metrics import region_iou
 
     truth, prior, keep_off = result.ground_truth, result.prior, result.scenario.keep_off
+    if getattr(made, "kind", "polygon") != "polygon":
+        # A closed border learned as a line (its recording ended 1 m or more from its start) keeps
+        # off the wrong region: a wrong side, never an error that drops the trial.
+        return _failed_score(method, f"wrong side: learned a {made.kind}, not a closed border", "wrong_side",
+                             unchanged)
     side_correct = made.side is keep_off
     posterior = apply_border(prior, made)
     dev = border_deviation(made.polygon, result.scenario.border)
