@@ -107,3 +107,19 @@ def test_the_line_border_table_scores_splits_and_walls(tmp_path: Path, capsys: p
     # --trials 0 is refused before any work).
     assert main(["evaluate-lines", "--trials", "0", "--out", str(tmp_path)]) == 2
     assert "--trials" in capsys.readouterr().err
+
+
+def test_with_lines_off_an_open_recording_fails_instead_of_becoming_a_line() -> None:
+    # Lines are opt-in: a person teaching an area who stops 1 m or more from the start must get
+    # a failure, not a wall or split reported as done (six novice trials of a full evaluation
+    # became lines before). A line scenario turns them on; here they are switched off again.
+    doc = scenario("wall")
+    sc = scenario_from_dict(doc)
+    import dataclasses
+
+    sc = dataclasses.replace(sc, teaching=dataclasses.replace(
+        sc.teaching, lines=dataclasses.replace(sc.teaching.lines, enabled=False)))
+    result = run_scenario(sc)
+    assert not result.success
+    assert result.border is None
+    assert result.posterior == result.prior

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from virtual_borders.core.geometry import Pose2D
@@ -54,15 +54,20 @@ def _grid() -> OccupancyGrid:
     return OccupancyGrid(data, 0.05, Pose2D(-1.0, -1.0, 0.0))
 
 
-def _brute(grid: OccupancyGrid, x: float, y: float, r: float) -> bool:
-    hit = False
+def _nearest(grid: OccupancyGrid, x: float, y: float) -> float:
+    """Distance (m) from (x, y) to the nearest occupied square, cell by cell."""
+    best = math.inf
     for iy, ix in zip(*np.nonzero(grid.data >= 65)):
         x0 = grid.origin.x + ix * grid.resolution
         y0 = grid.origin.y + iy * grid.resolution
         dx = max(x0 - x, 0.0, x - (x0 + grid.resolution))
         dy = max(y0 - y, 0.0, y - (y0 + grid.resolution))
-        hit |= math.hypot(dx, dy) < r
-    return hit
+        best = min(best, math.hypot(dx, dy))
+    return best
+
+
+def _brute(grid: OccupancyGrid, x: float, y: float, r: float) -> bool:
+    return _nearest(grid, x, y) < r
 
 
 GRID = _grid()
@@ -72,6 +77,10 @@ CHECKER = CollisionChecker(GRID, 0.18)
 @settings(max_examples=150, deadline=None)
 @given(st.floats(-1.2, 1.2), st.floats(-1.2, 1.2))
 def test_collision_matches_brute_force(x: float, y: float) -> None:
+    # A centre exactly at the clearance (to the last bits) is decided by rounding, differently in
+    # metres and in cells (hypothesis found x = 0.3125, y = 0.33); test_collision_at_exact_clearance
+    # pins the rule there.
+    assume(abs(_nearest(GRID, x, y) - 0.18) > 1e-9)
     assert CHECKER.collides(x, y) == _brute(GRID, x, y, 0.18)
 
 

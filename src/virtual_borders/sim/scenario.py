@@ -288,7 +288,7 @@ def scenario_from_dict(doc: Any, source: Path | None = None, base_dir: Path | No
             camera=build_dataclass(SimCameraConfig, doc.get("camera"), file, "camera"),
             noise=noise,
             teacher=build_dataclass(TeacherConfig, doc.get("teacher"), file, "teacher"),
-            teaching=build_dataclass(TeachingConfig, doc.get("teaching"), file, "teaching"),
+            teaching=_with_lines(build_dataclass(TeachingConfig, doc.get("teaching"), file, "teaching"), kind),
             markers=dict(markers),
             source=source,
             trials=trials,
@@ -342,6 +342,13 @@ def marker_config(scenario: Scenario) -> Any:
     from ..interfaces.markers import MarkerConfig
 
     return build_dataclass(MarkerConfig, scenario.markers, str(scenario.source or "scenario"), "markers")
+
+
+def _with_lines(teaching: TeachingConfig, kind: str) -> TeachingConfig:
+    """A line scenario's person is taught to show lines: open recordings become walls/splits."""
+    if kind in LINE_KINDS and not teaching.lines.enabled:
+        return dataclasses.replace(teaching, lines=dataclasses.replace(teaching.lines, enabled=True))
+    return teaching
 
 
 def demo_scenario_path() -> Path:

@@ -46,8 +46,14 @@ OPEN_CURVE_DISTANCE_M = 1.0
 
 @dataclass(frozen=True)
 class LineRules:
-    """How an open recording becomes a wall or a split (metres)."""
+    """How an open recording becomes a wall or a split (metres).
 
+    ``enabled``: off by default. A person who means to teach an area but does not come back to
+    the start (the cube hidden at the end, a hurried finish) records an open path, and taking it
+    for a line would report ``done`` with the wrong region kept off; with lines off, that
+    recording fails with a reason instead. Turn it on where people are taught to show lines."""
+
+    enabled: bool = False
     open_distance_m: float = OPEN_CURVE_DISTANCE_M
     on_line_m: float = 0.2
     side_margin_m: float = 0.4
@@ -58,6 +64,8 @@ class LineRules:
     simplify_m: float = 0.05
 
     def __post_init__(self) -> None:
+        if not isinstance(self.enabled, bool):
+            raise ConfigError(f"LineRules.enabled: expected true or false, got {self.enabled!r}")
         for name in ("open_distance_m", "on_line_m", "side_margin_m", "extend_m", "wall_width_m", "simplify_m"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):

@@ -553,6 +553,8 @@ class TeachingSession:
     def _is_open_recording(self) -> bool:
         """Whether the recording is an open curve: its end (after cutting a closing overshoot)
         ``lines.open_distance_m`` or more from its start."""
+        if not self.config.lines.enabled:
+            return False  # an open recording then fails as a polygon that does not close
         path = self._path_for(self.config.border_source)
         path = trim_closing_overshoot(path, self.config.close_loop_distance_m)
         return is_open_curve(path, self.config.lines.open_distance_m)
