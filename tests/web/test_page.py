@@ -167,8 +167,8 @@ def test_bad_polygon_shows_the_one_line_error(editor: Editor, page: Any) -> None
         page.mouse.click(cx + dx, cy + dy)
     page.wait_for_function("document.getElementById('status').classList.contains('error')")
     assert page.inner_text("#status") == (
-        "error: polygon: the polygon covers no cell centre of the map (smaller than a 0.05 m cell, "
-        "or between cell centres); nothing written"
+        "error: polygon: the polygon covers no cell centre (smaller than a cell of 0.05 m) of the map; "
+        "nothing written"
     )
     assert editor.open().borders == ()
 

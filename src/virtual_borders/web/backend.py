@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.border import Border, KeepOffSide
+from ..core.border import Border, KeepOffSide, polygon_miss
 from ..core.fusion import border_cells
 from ..core.grid import OCCUPIED, OccupancyGrid
 from ..core.kinds import TaughtBorder, spec_of
@@ -177,17 +177,10 @@ def drawn_border(body: Any, grid: OccupancyGrid, created: float) -> Border:
 
 
 def check_covers_cells(grid: OccupancyGrid, border: Border) -> None:
-    """Refuse a border that would change nothing (the CLI's ``apply`` refuses it the same way)."""
+    """Refuse a border that would change nothing, with the CLI's wording (``polygon_miss``)."""
     if border_cells(grid, border) > 0:
         return
-    corners = grid.extent()
-    lo, hi = border.polygon.min(axis=0), border.polygon.max(axis=0)
-    if np.any(hi < corners.min(axis=0)) or np.any(lo > corners.max(axis=0)):
-        raise BorderError("polygon: the polygon lies wholly outside the map; nothing written")
-    raise BorderError(
-        f"polygon: the polygon covers no cell centre of the map (smaller than a {grid.resolution:g} m "
-        "cell, or between cell centres); nothing written"
-    )
+    raise BorderError(f"polygon: {polygon_miss(grid, border.polygon)} of the map; nothing written")
 
 
 # ------------------------------------------------------------------------------ backends
