@@ -26,6 +26,17 @@ from .grid import OCCUPIED, OccupancyGrid
 MIN_AREA_M2 = 1e-6
 
 
+def check_common(kind: str, border_id: str, value: Any, enabled: Any, label: Any) -> None:
+    """The fields every border kind has, checked one way for all of them."""
+    who = f"{kind} {border_id or '?'}"
+    if isinstance(value, (bool, np.bool_)) or not (isinstance(value, (int, np.integer)) and 1 <= int(value) <= 100):
+        raise BorderError(f"{who} value: expected an integer in 1..100, got {show(value)}")
+    if not isinstance(enabled, bool):
+        raise BorderError(f"{who} enabled: expected true or false, got {enabled!r}")
+    if not isinstance(label, str):
+        raise BorderError(f"{who} label: expected a string, got {label!r}")
+
+
 class KeepOffSide(Enum):
     """Which side of the border the robot keeps off: a keep-off area or a working area."""
 
@@ -83,14 +94,7 @@ class Border:
             if crossing:
                 raise BorderError(f"{name} polygon: {_crossing_text(crossing[0])}; expected a simple polygon")
             raise BorderError(f"{name} polygon: expected a non-zero area, got {area:.3g} m²")
-        if isinstance(self.value, (bool, np.bool_)) or not isinstance(self.value, (int, np.integer)):
-            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
-        if not 1 <= int(self.value) <= 100:
-            raise BorderError(f"{name} value: expected an integer in 1..100, got {show(self.value)}")
-        if not isinstance(self.enabled, bool):
-            raise BorderError(f"{name} enabled: expected true or false, got {self.enabled!r}")
-        if not isinstance(self.label, str):
-            raise BorderError(f"{name} label: expected a string, got {self.label!r}")
+        check_common("border", self.id, self.value, self.enabled, self.label)
         poly.flags.writeable = False
         seed.flags.writeable = False
         object.__setattr__(self, "polygon", poly)

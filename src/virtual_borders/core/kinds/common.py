@@ -17,17 +17,6 @@ from ..lines import Extension
 DEFAULT_EXTEND_M = 2.0
 
 
-def check_common(kind: str, border_id: str, value: Any, enabled: Any, label: Any) -> None:
-    """The common fields every kind validates the same way (the polygon's Border does the same)."""
-    who = f"{kind} {border_id or '?'}"
-    if isinstance(value, bool) or not (isinstance(value, (int, np.integer)) and 1 <= int(value) <= 100):
-        raise BorderError(f"{who} value: expected an integer in 1..100, got {value!r}")
-    if not isinstance(enabled, bool):
-        raise BorderError(f"{who} enabled: expected true or false, got {enabled!r}")
-    if not isinstance(label, str):
-        raise BorderError(f"{who} label: expected a string, got {label!r}")
-
-
 def frozen_points(points: ArrayLike, what: str, minimum: int) -> FloatArray:
     """``points`` as a read-only (N, 2) float array with consecutive repeats removed and at least
     ``minimum`` points; BorderError naming ``what`` otherwise."""

@@ -20,13 +20,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
+from ..border import check_common
 from ..geometry import FloatArray
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, split_region
 from . import Drawing
 from .common import (
     DEFAULT_EXTEND_M,
-    check_common,
     describe_extension,
     drawn_part,
     extension_from_json,

@@ -17,12 +17,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
+from ..border import check_common
 from ..geometry import FloatArray
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, wall_cells, wall_index_chunks
 from . import Drawing
 from .common import (
-    check_common,
     describe_extension,
     drawn_part,
     extension_from_json,

@@ -23,11 +23,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import BorderError
+from ..border import MIN_AREA_M2, check_common
 from ..geometry import FloatArray, distinct_vertices, perimeter, signed_area
 from ..grid import OCCUPIED, OccupancyGrid
 from ..raster import rasterize, rasterize_window
 from . import Drawing, TaughtBorder
-from .common import check_common, frozen_points
+from .common import frozen_points
 
 _LIMIT = re.compile(r"\s*([0-9]*\.?[0-9]+(?:[eE][-+]?[0-9]+)?)\s*(%|m/s)\s*")
 
@@ -83,7 +84,7 @@ class Zone:
     def __post_init__(self) -> None:
         who = f"zone {self.id or '?'}"
         poly = np.array(distinct_vertices(frozen_points(self.polygon, f"{who} polygon", 3)))
-        if len(np.unique(poly, axis=0)) < 3 or abs(signed_area(poly)) < 1e-6:
+        if len(np.unique(poly, axis=0)) < 3 or abs(signed_area(poly)) < MIN_AREA_M2:
             raise BorderError(f"{who} polygon: expected at least 3 distinct points enclosing a non-zero area")
         poly.flags.writeable = False
         object.__setattr__(self, "polygon", poly)
