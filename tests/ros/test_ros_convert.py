@@ -33,7 +33,6 @@ from virtual_borders.ros.convert import (
     grid_from_msg,
     image_from_msg,
     intrinsics_from_camera_info,
-    keepout_mask,
     matrix_from_quaternion,
     matrix_from_transform,
     mount_from_base_camera,
@@ -177,18 +176,6 @@ def test_bad_grid_messages(change: Any, match: str) -> None:
     change(msg)
     with pytest.raises(MessageError, match=match):
         grid_from_msg(msg)
-
-
-def test_keepout_mask_values() -> None:
-    grid = sample_grid()
-    kept = np.zeros(grid.shape, dtype=bool)
-    kept[1, 1:3] = True
-    mask = keepout_mask(grid, kept)
-    assert mask.same_geometry(grid)
-    assert set(np.unique(mask.data).tolist()) == {0, 100}
-    assert np.array_equal(mask.data == 100, kept)
-    with pytest.raises(MessageError, match="shape"):
-        keepout_mask(grid, kept[:, :2])
 
 
 # --- images ----------------------------------------------------------------------------------

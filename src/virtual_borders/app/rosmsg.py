@@ -48,7 +48,6 @@ __all__ = [
     "grid_from_msg",
     "image_from_msg",
     "intrinsics_from_camera_info",
-    "keepout_mask",
     "matrix_from_quaternion",
     "matrix_from_transform",
     "mount_from_base_camera",
@@ -264,13 +263,6 @@ def fill_grid_msg(msg: Any, grid: OccupancyGrid, frame_id: str, stamp: Any) -> A
     # genpy packs int8[] from a sequence of ints with struct; a list is its fastest input.
     msg.data = grid.data.ravel().tolist()
     return msg
-
-
-def keepout_mask(grid: OccupancyGrid, kept_off: NDArray[np.bool_]) -> OccupancyGrid:
-    """A Nav2-style keepout mask on ``grid``'s geometry: 100 (lethal) in kept-off cells, 0 elsewhere."""
-    if kept_off.shape != grid.shape:
-        raise MessageError(f"keepout mask: expected shape {grid.shape}, got {kept_off.shape}")
-    return grid.with_data(np.where(kept_off, np.int8(100), np.int8(0)).astype(np.int8))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -64,12 +64,9 @@ def keepout_filter_params(
     nav2_costmap_filters_demo's keepout_params.yaml), headed by a comment that shows how to enable
     the KeepoutFilter plugin in the costmaps. ``yaml_filename`` is written as an absolute path,
     since map_server resolves a relative one against its own working directory."""
-    _check_topic("mask_topic", mask_topic)
-    _check_topic("info_topic", info_topic)
-    if not isinstance(frame_id, str) or not _FRAME.fullmatch(frame_id):
-        raise ConfigError(
-            f"frame_id: expected a tf2 frame id (no leading '/', no spaces), got {frame_id!r}"
-        )
+    check_topic("mask_topic", mask_topic)
+    check_topic("info_topic", info_topic)
+    check_frame_id(frame_id)
     mask_yaml = os.path.abspath(Path(mask_yaml_path).expanduser())
     q = json.dumps  # JSON strings are valid YAML double-quoted scalars, escapes included
     header = f"""\
@@ -131,6 +128,13 @@ def write_keepout_filter_params(
     return target
 
 
-def _check_topic(name: str, topic: object) -> None:
+def check_frame_id(frame_id: object) -> None:
+    """Refuse a frame id that tf2 (ROS 2) or a YAML consumer would not take."""
+    if not isinstance(frame_id, str) or not _FRAME.fullmatch(frame_id):
+        raise ConfigError(f"frame_id: expected a tf2 frame id (no leading '/', no spaces), got {frame_id!r}")
+
+
+def check_topic(name: str, topic: object) -> None:
+    """Refuse a string that is not a ROS 2 topic name (``name`` says which parameter)."""
     if not isinstance(topic, str) or not _TOPIC.fullmatch(topic):
         raise ConfigError(f"{name}: expected a ROS 2 topic name such as '/a/b', got {topic!r}")

@@ -25,7 +25,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +37,7 @@ from ..core.kinds.zone import SpeedLimit, SpeedUnit
 from ..errors import BorderError, ConfigError
 from .atomic import atomic_write_text
 from .mapfile import MapMode, PathLike, save_map
-from .nav2 import DEFAULT_FRAME_ID, _check_topic
+from .nav2 import DEFAULT_FRAME_ID, check_frame_id, check_topic
 
 DEFAULT_SPEED_MASK_TOPIC = "/speed_filter_mask"
 DEFAULT_SPEED_INFO_TOPIC = "/speed_costmap_filter_info"
@@ -50,7 +49,6 @@ ABSOLUTE_TYPE = 2
 ABSOLUTE_STEPS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 MAX_MASK_VALUE = 100
 
-_FRAME = re.compile(r"[^/\s]\S*")
 
 
 @dataclass(frozen=True)
@@ -143,11 +141,10 @@ def speed_filter_params(
 ) -> str:
     """A Nav2 params YAML snippet for the speed filter's two servers (the ``ros__parameters``
     layout of io/nav2.py's keepout params), headed by a comment on enabling the SpeedFilter."""
-    _check_topic("mask_topic", mask_topic)
-    _check_topic("info_topic", info_topic)
-    _check_topic("speed_limit_topic", speed_limit_topic)
-    if not isinstance(frame_id, str) or not _FRAME.fullmatch(frame_id):
-        raise ConfigError(f"frame_id: expected a tf2 frame id (no leading '/', no spaces), got {frame_id!r}")
+    check_topic("mask_topic", mask_topic)
+    check_topic("info_topic", info_topic)
+    check_topic("speed_limit_topic", speed_limit_topic)
+    check_frame_id(frame_id)
     mask_yaml = os.path.abspath(Path(mask_yaml_path).expanduser())
     q = json.dumps  # JSON strings are valid YAML double-quoted scalars, escapes included
     unit = "percent of the maximum speed" if encoding.filter_type == PERCENT_TYPE else "m/s"

@@ -49,7 +49,7 @@ from ..core.fusion import occupancy_borders
 from ..core.grid import OCCUPIED_THRESHOLD, OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..core.kinds.zone import Zone, speed_zones
-from ..errors import OutputError, RegistryError, VirtualBordersError
+from ..errors import ConfigError, OutputError, RegistryError, VirtualBordersError
 from .mapfile import MapMode, encode_map, load_map, read_map_yaml
 from .nav2 import keepout_filter_params, keepout_mask
 from .outputs import check_outputs
@@ -653,10 +653,8 @@ class Workspace:
                 files += list(encode_map(self.prior, prior_path))
         reg = self._registry
         posterior = reg.posterior(self.prior)
-        files += list(encode_map(posterior, paths.posterior, mode=posterior_mode(self.prior_mode, reg.borders)))
-        files += list(encode_map(keepout_mask(self.prior, reg.borders), paths.keepout, mode=MapMode.TRINARY))
-        params = keepout_filter_params(paths.keepout.resolve(), frame_id=self.frame_id)
-        files.append((paths.keepout_params, params.encode("utf-8")))
+        files += self.encode_output("posterior", paths, posterior)
+        files += self.encode_output("keepout", paths)
         zones = speed_zones(self.prior, reg.borders)
         if zones:
             # Refused here (mixed % and m/s, a limit below the mask's step) before anything is written.
@@ -680,6 +678,23 @@ class Workspace:
         self._saved = saved
         self._posterior = posterior
         return files
+
+    def encode_output(
+        self, role: str, paths: BundlePaths, posterior: OccupancyGrid | None = None
+    ) -> list[tuple[Path, bytes]]:
+        """The files of one output of the current registry, encoded but not written: ``posterior``
+        (YAML + image, in the mode its values need) or ``keepout`` (mask YAML + image + filter
+        parameters). The save writes them; the web page offers them as downloads."""
+        borders = self._registry.borders
+        if role == "posterior":
+            grid = posterior if posterior is not None else self.posterior
+            return list(encode_map(grid, paths.posterior, mode=posterior_mode(self.prior_mode, borders)))
+        if role == "keepout":
+            files = list(encode_map(keepout_mask(self.prior, borders), paths.keepout, mode=MapMode.TRINARY))
+            params = keepout_filter_params(paths.keepout.resolve(), frame_id=self.frame_id)
+            files.append((paths.keepout_params, params.encode("utf-8")))
+            return files
+        raise ConfigError(f"output role: expected posterior or keepout, got {role!r}")
 
     def _stale_outputs(self, paths: BundlePaths, files: list[tuple[Path, bytes]]) -> tuple[Path, ...]:
         """Speed mask files the previous save wrote that this one does not (no zone is left)."""
@@ -714,25 +729,12 @@ class Workspace:
         return bad
 
 
-def open_for_edit(map_yaml: Path) -> Workspace:
-    """Open a posterior with its registry in place, for the `borders` commands."""
-    return Workspace.open(map_yaml, None, arg="argument --map")
-
-
-def load_prior_and_registry(registry_path: Path) -> tuple[OccupancyGrid, Registry]:
-    """Read-only access for reports: the registry and its prior grid."""
-    reg = load_registry(registry_path)
-    return load_map(reg.prior), reg
-
-
 __all__ = [
     "LOCK_TIMEOUT_S",
     "BundlePaths",
     "Workspace",
     "exclusive_lock",
     "keepout_mask",
-    "load_prior_and_registry",
-    "open_for_edit",
     "posterior_mode",
     "write_transaction",
 ]

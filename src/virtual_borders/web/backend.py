@@ -30,10 +30,8 @@ from ..core.fusion import border_cells
 from ..core.grid import OCCUPIED, OccupancyGrid
 from ..core.kinds import TaughtBorder, spec_of
 from ..errors import BorderError, ConfigError, VirtualBordersError
-from ..io.mapfile import MapMode, encode_map
-from ..io.nav2 import keepout_filter_params, keepout_mask
 from ..io.registry import borders_summary
-from ..io.workspace import Workspace, posterior_mode
+from ..io.workspace import BundlePaths, Workspace
 
 # Drawn borders carry this source in the registry (taught ones say "teaching", CLI ones "cli").
 DRAWN_SOURCE = "drawn"
@@ -341,18 +339,10 @@ class Backend:
             ws = self._workspace()
             if ws is None:
                 raise EditRefusedError("no map yet: waiting for the prior map")
-            borders = ws.borders
-            post = ws.paths.posterior if ws.paths is not None else Path("posterior.yaml")
-            mask = ws.paths.keepout if ws.paths is not None else Path("posterior_keepout.yaml")
-            params = ws.paths.keepout_params if ws.paths is not None else Path("posterior_keepout_params.yaml")
-            if role == "posterior":
-                files = list(encode_map(ws.posterior, post, mode=posterior_mode(ws.prior_mode, borders)))
-                stem = post.stem
-            else:
-                files = list(encode_map(keepout_mask(ws.prior, borders), mask, mode=MapMode.TRINARY))
-                text = keepout_filter_params(mask.resolve(), frame_id=ws.frame_id)
-                files.append((params, text.encode("utf-8")))
-                stem = mask.stem
+            # An in-memory workspace (a node without an output) still names its files as a bundle.
+            paths = ws.paths or BundlePaths.for_posterior(Path("posterior.yaml"))
+            files = ws.encode_output(role, paths)
+            stem = (paths.posterior if role == "posterior" else paths.keepout).stem
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
             for path, data in files:
