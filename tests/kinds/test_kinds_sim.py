@@ -123,3 +123,24 @@ def test_with_lines_off_an_open_recording_fails_instead_of_becoming_a_line() -> 
     assert not result.success
     assert result.border is None
     assert result.posterior == result.prior
+
+
+@pytest.mark.parametrize("kind", ["split", "wall"])
+def test_the_robot_backs_off_a_taught_line_before_it_is_merged(kind: str) -> None:
+    # The robot ends a line standing at its end, on or next to the cells just kept off; it must
+    # leave them (radius + margin) before the line is merged, as it does for a polygon. Before,
+    # a line was merged at once with a note that the robot stood on its cells.
+    from virtual_borders.core.fusion import virtual_mask
+
+    extra = {"keep_off": "left"} if kind == "split" else {}
+    result = run_scenario(scenario_from_dict(scenario(kind, **extra)))
+    assert result.success, result.reason
+    assert result.reason == "done: border taught", result.reason
+    cfg = result.scenario.teaching
+    need = cfg.controller.robot_radius_m + cfg.back_off_margin_m
+    kept = virtual_mask(result.prior, [result.border])  # type: ignore[list-item]
+    centres = result.prior.world_from_cell(np.argwhere(kept)[:, ::-1])
+    end = result.true_path[-1, 1:3]
+    clear = float(np.min(np.hypot(*(centres - end).T))) - 0.5 * result.prior.resolution
+    # The session backs off by its estimated pose (3 cm localization error), so allow that.
+    assert clear >= need - 0.05, (clear, need)

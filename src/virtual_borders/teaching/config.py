@@ -102,7 +102,8 @@ class FusionConfig:
     ``pivot_travel_m`` of travel, at least ``min_in_place_fraction`` of it made below
     ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
     cube's trail, while the cube stayed within ``max_reach_m`` of it and its bearing turned by at
-    least ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
+    least ``min_sweep_fraction`` of the robot's turn, and the line the trail leaves along (its first
+    ``leave_m`` after the turn) passes within ``on_trail_m`` of the pivot. The cut-off trail begins at the trail point
     nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
     position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
 
@@ -122,6 +123,8 @@ class FusionConfig:
     turn_trim: float = 0.05
     # The path ends where the robot stood when recording ended, if the cube passed within this.
     end_snap_m: float = 0.3
+    # The stretch of trail after a turn whose line must pass within ``on_trail_m`` of the pivot.
+    leave_m: float = 0.5
 
     def __post_init__(self) -> None:
         _check_positive(self, allow_zero=("turn_trim",))

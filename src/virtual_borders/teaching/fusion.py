@@ -115,6 +115,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         if (
             in_place >= config.min_in_place_fraction
             and near <= config.on_trail_m
+            and _leaves_through(trail, last, pivot, config) <= config.on_trail_m
             and reach <= config.max_reach_m
             and sweep >= config.min_sweep_fraction * robot_turn
         ):
@@ -124,6 +125,29 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             swings.append(Swing(first, last, pivot, robot_turn))
         i = j + 1
     return swings
+
+
+def _leaves_through(trail: FloatArray, last: int, pivot: FloatArray, config: FusionConfig) -> float:
+    """How far (m) the pivot lies from the line the trail leaves along after the turn (its first
+    ``leave_m`` after index ``last``, extended backwards).
+
+    A corner the robot was led round is the corner of the trail too: the cube came along the
+    incoming edge through the pivot and, once swung round, goes along the outgoing edge away from
+    it. A robot that turned on the spot somewhere else (it stopped short while the person walked
+    on round the corner, or overshot a corner and came back to it) stands off that line: taking
+    its pivot would cut the corner off the trail. Too short a stretch to tell: 0."""
+    seg = trail[last + 1 :]
+    if len(seg) < 3:
+        return 0.0
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(seg, axis=0).T))])
+    seg = seg[: int(np.searchsorted(s, config.leave_m, side="right"))]
+    if len(seg) < 3 or float(s[len(seg) - 1]) < 0.5 * config.leave_m:
+        return 0.0
+    # The line fitted through the stretch (its principal axis), robust to the wander of the cube.
+    centre = seg.mean(axis=0)
+    _, _, vt = np.linalg.svd(seg - centre, full_matrices=False)
+    rel = pivot - centre
+    return abs(float(vt[0, 0] * rel[1] - vt[0, 1] * rel[0]))
 
 
 def fuse_border_path(

@@ -37,7 +37,6 @@ from ..core.fusion import apply_border, virtual_mask
 from ..core.geometry import FloatArray, Pose2D, point_in_polygon, point_segment_distances, wrap_angle
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder
-from ..core.lines import wall_cells
 from ..errors import BorderError, TeachingError
 from .config import BorderSource, KeepOffMethod, TeachingConfig
 from .controller import STOP, FollowController, FollowMode, VelocityCommand
@@ -46,6 +45,7 @@ from .events import ACTIVE_STATES, IGNORED_PREFIX, Event, EventKind, Outcome, Ou
 from .extraction import extract_polygon, trim_closing_overshoot
 from .fusion import fuse_border_path
 from .keepoff import KeepOffObservation, keep_off_point
+from .leave import KeptOffField
 from .machine import Action, TeachingMachine, Transition
 from .recorder import PointTrail, PoseRecorder
 from .safety import ObstacleGuard
@@ -308,7 +308,8 @@ class TeachingSession:
         self._progress_anchor: tuple[float, Pose2D] | None = None
         self._stalled = False
         self._close_in = False
-        self._pending: Border | None = None
+        self._pending: TaughtBorder | None = None
+        self._field: KeptOffField | None = None
         self._back_off_since: float | None = None
         self._blocked_since: float | None = None
         obstacles = self._obstacles
@@ -514,21 +515,21 @@ class TeachingSession:
 
     def _decide_line(self, t: float, line: FloatArray) -> None:
         """An open curve: a wall or a split from where red was shown (``teaching.curves``, whose
-        side rules replace the polygon's), merged at once. The robot stands at the line's end;
-        backing off a line is not implemented, so the outcome says when the robot's disc
-        overlaps the cells just kept off."""
+        side rules replace the polygon's). The robot stands at the line's end, perhaps on the
+        cells just kept off: it backs off them like off a polygon (``leave.KeptOffField``)
+        before the line is merged."""
         made = self._make_line(line, self.config.keep_off_method, t)
         if isinstance(made, str):
             self._fail(t, made)
             return
-        note = None
         pose = self._final_pose
-        if pose is not None and self._prior is not None:
-            radius = self.config.controller.robot_radius_m
-            disc = wall_cells(self._prior, np.array([[pose.x, pose.y], [pose.x, pose.y]]), 2.0 * radius)
-            if bool((virtual_mask(self._prior, [made]) & disc).any()):
-                note = "the robot stands on the cells just kept off; move it off before navigating"
-        self._merge(t, made, note)
+        if not self.config.back_off or pose is None or self._prior is None:
+            self._merge(t, made, None)
+            return
+        self._field = KeptOffField.around(self._prior, virtual_mask(self._prior, [made]), pose.x, pose.y)
+        self._pending = made
+        self._back_off_since, self._blocked_since = t, None
+        self._machine.back_off()
 
     def _make_line(self, line: FloatArray, method: KeepOffMethod, t: float) -> TaughtBorder | str:
         obs = self._keepoff_obs
@@ -653,13 +654,18 @@ class TeachingSession:
             if t - self._back_off_since > cfg.back_off_timeout_s:
                 self._merge(t, border, "the robot could not back off the border: no localization")
             return STOP
-        here = self._free_side_clearance(border, pose.x, pose.y)
-        if here >= need:
+        if isinstance(border, Border):
+            here = self._free_side_clearance(border, pose.x, pose.y)
+            heading: float | None = _way_out(border, pose.x, pose.y)
+        else:
+            assert self._field is not None
+            here = self._field.clearance(pose.x, pose.y)
+            heading = self._field.way_out(pose.x, pose.y)
+        if here >= need or heading is None:
             self._merge(t, border, None)
             return STOP
         # The way out: straight away from the nearest border point (towards it when on the
         # kept-off side), driving whichever end of the robot faces it, turning first if needed.
-        heading = _way_out(border, pose.x, pose.y)
         err = wrap_angle(heading - pose.theta)
         direction = 1.0
         if abs(err) > math.pi / 2:

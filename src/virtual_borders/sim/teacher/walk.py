@@ -11,6 +11,8 @@ from .base import Teacher, TeacherPhase, TeacherStyle, _Manoeuvre
 
 # How much farther than ``lead_m`` the person walks on from a robot that stands still (m).
 _STALL_EXTRA_M = 0.5
+# How far beyond the camera's nearest visible floor a point still counts as at the robot (m).
+_NEAR_EXTRA_M = 0.05
 
 
 class WalkTeacher(Teacher):
@@ -35,6 +37,13 @@ class WalkTeacher(Teacher):
         never "level" with the person on the line."""
         gap = float(np.hypot(*(p - robot.xy)))
         if gap <= self.config.lead_m and self._in_view(robot, p):
+            return True
+        if gap < self.view.min_range_m + _NEAR_EXTRA_M:
+            # The next point of the line lies at the robot's bumper, nearer than the camera sees
+            # the floor (the robot has caught up, or stands on a corner the person overshot and
+            # came back to): a person walks on rather than hold the cube there. Held there, the
+            # cube is only ever seen at the edge of the view, the robot turns after it and the
+            # two circle each other for good.
             return True
         if not self._robot_stalled(t):
             return False
