@@ -101,9 +101,9 @@ class FusionConfig:
     A corner is a turn of the robot's heading by at least ``min_turn_rad`` within
     ``pivot_travel_m`` of travel, at least ``min_in_place_fraction`` of it made below
     ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
-    cube's trail, while the cube stayed within ``max_reach_m`` of it and its bearing turned by at
-    least ``min_sweep_fraction`` of the robot's turn, and the line the trail leaves along (its first
-    ``leave_m`` after the turn) passes within ``on_trail_m`` of the pivot. The cut-off trail begins at the trail point
+    cube's trail, while the cube stayed within ``max_reach_m`` of it, on an arc (the 90th
+    percentile of its distance from the robot at most ``max_arc_ratio`` times the 10th), and its
+    bearing turned by at least ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
     nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
     position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
 
@@ -115,16 +115,19 @@ class FusionConfig:
     pivot_travel_m: float = 0.3
     still_speed_m_s: float = 0.03
     min_in_place_fraction: float = 0.33
-    on_trail_m: float = 0.15
+    # Where an edge after a led corner is shorter than the swing's radius the cube's arc ends
+    # past the next corner, and the robot stands there up to ~0.18 m from the trail.
+    on_trail_m: float = 0.2
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
+    # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner
+    # while the robot turns after it from where it stopped draws 1.8-2.4.
+    max_arc_ratio: float = 1.5
     search_m: float = 1.0
     # The trail observed during the turn is cut, less this fraction of the turn at either end.
     turn_trim: float = 0.05
     # The path ends where the robot stood when recording ended, if the cube passed within this.
     end_snap_m: float = 0.3
-    # The stretch of trail after a turn whose line must pass within ``on_trail_m`` of the pivot.
-    leave_m: float = 0.5
 
     def __post_init__(self) -> None:
         _check_positive(self, allow_zero=("turn_trim",))

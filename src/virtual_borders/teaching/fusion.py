@@ -14,8 +14,9 @@ teaches:
 On the straight parts both agree: the cube is on the line, ahead of the robot. They differ only
 at corners, and there the robot's own motion tells the two apart. A robot that was led round a
 corner *turned on the spot at a place the cube itself had passed*: most of its turn was made
-standing (``min_in_place_fraction`` of it below ``still_speed_m_s``) and it stood within
-``on_trail_m`` of the trail. A robot chasing a person who walks the line turns as it drives and
+standing (``min_in_place_fraction`` of it below ``still_speed_m_s``), it stood within
+``on_trail_m`` of the trail, and meanwhile the cube went round it on an arc (its distance from
+the robot kept within ``max_arc_ratio``). A robot chasing a person who walks the line turns as it drives and
 cuts inside the corner, away from the trail.
 
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
@@ -105,7 +106,15 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         rel = trail[first : last + 1] - pivot
         bearing = np.unwrap(np.arctan2(rel[:, 1], rel[:, 0]))
         sweep = float(abs(bearing[-1] - bearing[0])) if len(bearing) > 1 else 0.0
-        reach = float(np.max(np.hypot(*rel.T))) if len(rel) else math.inf
+        ranges = np.hypot(*rel.T)
+        reach = float(np.max(ranges)) if len(rel) else math.inf
+        # Carried round the robot, the cube keeps about its distance from it (an arc); a person
+        # walking on along the next edge while the robot turns after it (it stopped short of a
+        # corner, or the person overshot one and came back) draws away from it instead.
+        arc = (
+            float(np.percentile(ranges, 90)) <= config.max_arc_ratio * float(np.percentile(ranges, 10))
+            if len(rel) >= 3 else False
+        )
         robot_turn = float(abs(th[hi] - th[lo]))
         # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
         ds = np.diff(s[lo : hi + 1])
@@ -115,8 +124,8 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         if (
             in_place >= config.min_in_place_fraction
             and near <= config.on_trail_m
-            and _leaves_through(trail, last, pivot, config) <= config.on_trail_m
             and reach <= config.max_reach_m
+            and arc
             and sweep >= config.min_sweep_fraction * robot_turn
         ):
             if swings and first <= swings[-1].last:  # overlapping turns: one corner
@@ -125,29 +134,6 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             swings.append(Swing(first, last, pivot, robot_turn))
         i = j + 1
     return swings
-
-
-def _leaves_through(trail: FloatArray, last: int, pivot: FloatArray, config: FusionConfig) -> float:
-    """How far (m) the pivot lies from the line the trail leaves along after the turn (its first
-    ``leave_m`` after index ``last``, extended backwards).
-
-    A corner the robot was led round is the corner of the trail too: the cube came along the
-    incoming edge through the pivot and, once swung round, goes along the outgoing edge away from
-    it. A robot that turned on the spot somewhere else (it stopped short while the person walked
-    on round the corner, or overshot a corner and came back to it) stands off that line: taking
-    its pivot would cut the corner off the trail. Too short a stretch to tell: 0."""
-    seg = trail[last + 1 :]
-    if len(seg) < 3:
-        return 0.0
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(seg, axis=0).T))])
-    seg = seg[: int(np.searchsorted(s, config.leave_m, side="right"))]
-    if len(seg) < 3 or float(s[len(seg) - 1]) < 0.5 * config.leave_m:
-        return 0.0
-    # The line fitted through the stretch (its principal axis), robust to the wander of the cube.
-    centre = seg.mean(axis=0)
-    _, _, vt = np.linalg.svd(seg - centre, full_matrices=False)
-    rel = pivot - centre
-    return abs(float(vt[0, 0] * rel[1] - vt[0, 1] * rel[0]))
 
 
 def fuse_border_path(
