@@ -86,3 +86,29 @@ def test_novice_is_reproducible_and_validated() -> None:
         NoviceConfig(speed_min_m_s=0.6, speed_max_m_s=0.5)
     with pytest.raises(ConfigError, match=r"overshoot_probability"):
         NoviceConfig(overshoot_probability=1.5)
+
+
+def test_no_orbit_after_an_overshot_corner() -> None:
+    """The L of the evaluation's 6 m border, a novice who overshoots every sharp corner. Coming
+    back to a corner the robot already stands on, the next point of the line lay at the robot's
+    bumper, nearer than the camera sees: held there, the cube was only ever seen at the edge of
+    the view, the robot turned after it, and the two circled each other for minutes (this trial
+    recorded for 235 s and the loop crossed itself). The person now walks on."""
+    from virtual_borders.sim.runner import run_scenario
+    from virtual_borders.sim.scenario import scenario_from_dict
+
+    doc = {
+        "map": "lab",
+        "border": [[3.65, 0.95], [4.55, 0.95], [4.55, 1.65], [3.75, 1.65], [3.75, 2.15], [2.75, 2.15], [2.75, 0.95]],
+        "keep_off": "inside",
+        "start_pose": [5.6, 2.5, -2.8643],
+        "seed": 602,
+        "interface": "ideal",
+        "teacher": {"style": "novice", "novice": {"overshoot_probability": 1.0}},
+        "time_limit_s": 300.0,
+    }
+    result = run_scenario(scenario_from_dict(doc))
+    assert result.success, result.reason
+    assert any("overshoots a corner" in e.detail for e in result.events)
+    assert result.teaching_time_s is not None and result.teaching_time_s < 120.0, result.teaching_time_s
+    assert result.region_iou > 0.85

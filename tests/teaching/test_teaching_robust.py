@@ -205,6 +205,33 @@ def test_fused_path_takes_the_corner_a_robot_was_led_round() -> None:
     assert np.all(point_segment_distances(out, np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]]), closed=False) < 0.03)
 
 
+def test_a_robot_turning_after_a_person_who_walks_on_round_the_corner_is_not_a_led_corner() -> None:
+    """The person overshoots the corner (2, 0) by 0.4 m, comes back to it and walks on up the next
+    edge; the robot, stopped 0.14 m short of the line inside the corner, turns on the spot after
+    the cube, which draws away from it along the edge. Before, that read as a corner the robot
+    was led round: the fused path took the robot's spot for the corner and cut it."""
+    edge1 = [(x, 0.0) for x in np.linspace(0.0, 2.4, 49)]
+    back = [(x, 0.0) for x in np.linspace(2.35, 2.0, 8)]
+    edge2 = [(2.0, y) for y in np.linspace(0.05, 2.0, 40)]
+    trail = np.array(edge1 + back + edge2)
+    n0 = len(edge1) + len(back)
+    # 0.5 m/s along the first edge, 0.25 m/s up the second (0.05 m per 0.2 s).
+    tt = np.concatenate([np.arange(n0) * 0.1, n0 * 0.1 + np.arange(len(edge2)) * 0.2])
+    pivot = (1.86, 0.1)  # 0.14 m from both edges' lines: within on_trail_m of the trail
+    track = []
+    for t in np.arange(0.0, tt[-1] + 0.05, 0.05):
+        if t < tt[n0]:
+            track.append((t, min(pivot[0], 0.4 * t), min(pivot[1], 0.1 * max(0.0, 0.4 * t - 1.46)), 0.0))
+        elif t < tt[n0] + 3.0:  # turning on the spot after the cube walking up the edge
+            track.append((t, pivot[0], pivot[1], (t - tt[n0]) / 3.0 * math.pi / 2))
+        else:
+            track.append((t, pivot[0], min(2.0, pivot[1] + 0.4 * (t - tt[n0] - 3.0)), math.pi / 2))
+    out = fuse_border_path(trail, tt, np.array(track))
+    # The corner stays the trail's: some point of the path lies on it.
+    assert float(np.min(np.hypot(out[:, 0] - 2.0, out[:, 1]))) < 0.03
+    assert float(np.min(np.hypot(out[:, 0] - pivot[0], out[:, 1] - pivot[1]))) > 0.1
+
+
 def test_border_variants_include_every_source() -> None:
     run = simulate_teaching(BORDER, np.array([2.0, 2.0]), prior=PRIOR)
     variants = run.session.border_variants()
