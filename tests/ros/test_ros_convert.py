@@ -21,10 +21,13 @@ from virtual_borders.ros.convert import (
     KEEP_OFF_INSIDE_RGBA,
     KEEP_OFF_OUTSIDE_RGBA,
     Encoding,
+    FilterInfo,
     MarkerShape,
     MessageError,
+    SpeedMaskOutput,
     border_marker_specs,
     fill_camera_info,
+    fill_filter_info,
     fill_grid_msg,
     fill_image_msg,
     fill_transform,
@@ -33,12 +36,14 @@ from virtual_borders.ros.convert import (
     grid_from_msg,
     image_from_msg,
     intrinsics_from_camera_info,
+    keepout_filter_info,
     matrix_from_quaternion,
     matrix_from_transform,
     mount_from_base_camera,
     pose2d_from_transform,
     quaternion_from_matrix,
     quaternion_from_yaw,
+    speed_filter_info,
     velocity_from_twist,
     yaw_from_quaternion,
 )
@@ -304,6 +309,74 @@ def test_marker_specs_colour_by_side() -> None:
     assert [s.ns for s in specs].count("recording") == 1
     assert [s.ns for s in specs].count("keep_off_seed") == 1
     assert border_marker_specs([], recording=square[:1]) == []
+
+
+# --- speed mask and filter info ---------------------------------------------------------------
+
+
+def test_speed_mask_output_follows_the_zones_and_ends_with_a_zero_mask() -> None:
+    from virtual_borders.core.kinds.zone import SpeedLimit, Zone
+    from virtual_borders.errors import BorderError
+    from virtual_borders.io.speedmask import ABSOLUTE_TYPE
+
+    prior = OccupancyGrid.filled(40, 30, 0.1, origin=Pose2D(0.0, 0.0, 0.0))
+    square = np.array([[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]])
+    wall = Border.with_side(square + 2.0, KeepOffSide.INSIDE)
+    slow = Zone(square, SpeedLimit.parse("0.3m/s"))
+    slower = Zone(square + 0.5, SpeedLimit.parse("0.12m/s"))
+    out = SpeedMaskOutput()
+    assert out.update(prior, [wall]) is None  # never a zone: nothing published
+
+    got = out.update(prior, [wall, slow, slower])
+    assert got is not None
+    mask, encoding = got
+    assert encoding is not None and encoding.filter_type == ABSOLUTE_TYPE and encoding.multiplier == 0.01
+    a, b = slow.cells(prior), slower.cells(prior)
+    # The values the bundle's mask file holds: 0.3 m/s -> 30, 0.12 m/s -> 12, overlap the lower.
+    assert set(np.unique(mask.data)) == {0, 12, 30}
+    assert np.all(mask.data[b] == 12) and np.all(mask.data[a & ~b] == 30) and np.all(mask.data[~(a | b)] == 0)
+    info = speed_filter_info(encoding, "/virtual_borders/speed_mask")
+    assert info.params() == {"type": 2, "base": 0.0, "multiplier": 0.01, "mask_topic": "/virtual_borders/speed_mask"}
+
+    # Mixed units cannot share a mask: refused, and the last mask counts as still out.
+    with pytest.raises(BorderError, match="cannot mix"):
+        out.update(prior, [slow, Zone(square, SpeedLimit.parse("50%"))])
+    # The last zone disabled: one zero mask (no limit anywhere), then nothing.
+    zero = out.update(prior, [wall, slow.replace(enabled=False), slower.replace(enabled=False)])
+    assert zero is not None and zero[1] is None
+    assert zero[0].shape == prior.shape and not zero[0].data.any()
+    assert encoding.limit_of(0) is None
+    assert out.update(prior, [wall]) is None
+
+
+def test_filter_info_fills_a_costmap_filter_info() -> None:
+    msg = SimpleNamespace(header=SimpleNamespace(frame_id="", stamp=None), type=-1, filter_mask_topic="",
+                          base=-1.0, multiplier=-1.0)
+    fill_filter_info(msg, FilterInfo(1, 0.0, 1.0, "/vb/speed_mask"), "map", 7)
+    assert (msg.header.frame_id, msg.header.stamp, msg.type) == ("map", 7, 1)
+    assert (msg.filter_mask_topic, msg.base, msg.multiplier) == ("/vb/speed_mask", 0.0, 1.0)
+    assert keepout_filter_info("/vb/keepout_mask") == FilterInfo(0, 0.0, 1.0, "/vb/keepout_mask")
+
+
+def test_filter_info_says_what_the_bundles_params_files_say(tmp_path: Any) -> None:
+    import yaml
+
+    from virtual_borders.core.kinds.zone import SpeedLimit
+    from virtual_borders.io.nav2 import keepout_filter_params
+    from virtual_borders.io.speedmask import speed_encoding, speed_filter_params
+
+    def server(text: str, name: str) -> dict[str, Any]:
+        params: dict[str, Any] = yaml.safe_load(text)[name]["ros__parameters"]
+        return params
+
+    keepout = server(keepout_filter_params(tmp_path / "k.yaml", mask_topic="/a/keepout"), "costmap_filter_info_server")
+    assert {k: keepout[k] for k in ("type", "base", "multiplier", "mask_topic")} == keepout_filter_info("/a/keepout").params()
+    for limits in (["30%"], ["0.3m/s", "2.4m/s"]):
+        encoding = speed_encoding([SpeedLimit.parse(t) for t in limits])
+        speed = server(speed_filter_params(tmp_path / "s.yaml", encoding, mask_topic="/a/speed"),
+                       "speed_costmap_filter_info_server")
+        assert {k: speed[k] for k in ("type", "base", "multiplier", "mask_topic")} == \
+            speed_filter_info(encoding, "/a/speed").params()
 
 
 # --- with real messages ------------------------------------------------------------------------

@@ -23,7 +23,9 @@ from numpy.typing import NDArray
 from ..core.camera import CameraIntrinsics, CameraMount
 from ..core.geometry import FloatArray, Pose2D, wrap_angle
 from ..core.grid import OccupancyGrid
+from ..core.kinds.zone import speed_zones
 from ..errors import VirtualBordersError
+from ..io.speedmask import SpeedEncoding, speed_mask
 
 # Distortion models whose coefficients OpenCV's functions take as they are.
 
@@ -32,12 +34,16 @@ __all__ = [
     "KEEP_OFF_OUTSIDE_RGBA",
     "RECORDING_RGBA",
     "SEED_RGBA",
+    "KEEPOUT_FILTER_TYPE",
     "Encoding",
+    "FilterInfo",
     "MarkerShape",
     "MarkerSpec",
     "MessageError",
+    "SpeedMaskOutput",
     "border_marker_specs",
     "fill_camera_info",
+    "fill_filter_info",
     "fill_grid_msg",
     "fill_image_msg",
     "fill_marker_array",
@@ -48,6 +54,7 @@ __all__ = [
     "grid_from_msg",
     "image_from_msg",
     "intrinsics_from_camera_info",
+    "keepout_filter_info",
     "matrix_from_quaternion",
     "matrix_from_transform",
     "mount_from_base_camera",
@@ -56,6 +63,7 @@ __all__ = [
     "pose2d_from_transform",
     "quaternion_from_matrix",
     "quaternion_from_yaw",
+    "speed_filter_info",
     "velocity_from_twist",
     "yaw_from_quaternion",
 ]
@@ -263,6 +271,84 @@ def fill_grid_msg(msg: Any, grid: OccupancyGrid, frame_id: str, stamp: Any) -> A
     # genpy packs int8[] from a sequence of ints with struct; a list is its fastest input.
     msg.data = grid.data.ravel().tolist()
     return msg
+
+
+# ---------------------------------------------------------------------------------------------
+# Nav2 costmap filters: the speed mask and the filter info
+
+
+# nav2_msgs/CostmapFilterInfo's type of a keepout mask; io/nav2.py's keepout parameters say the
+# same (type 0, base 0.0, multiplier 1.0: a mask value is the occupancy it raises the cost to).
+KEEPOUT_FILTER_TYPE = 0
+
+
+@dataclass(frozen=True)
+class FilterInfo:
+    """What a nav2_msgs/CostmapFilterInfo carries, message-free: the filter ``type`` (0 keepout,
+    1 speed limit in percent, 2 speed limit in m/s), how a mask value v becomes a limit
+    (``base + multiplier * v``) and the resolved topic of the mask it describes."""
+
+    filter_type: int
+    base: float
+    multiplier: float
+    mask_topic: str
+
+    def params(self) -> dict[str, Any]:
+        """The same as the parameters of Nav2's ``costmap_filter_info_server`` (its names: ``type``,
+        ``base``, ``multiplier``, ``mask_topic``), the layout of the bundle's filter params files."""
+        return {"type": self.filter_type, "base": self.base, "multiplier": self.multiplier,
+                "mask_topic": self.mask_topic}
+
+
+def speed_filter_info(encoding: SpeedEncoding, mask_topic: str) -> FilterInfo:
+    """The filter info of a speed mask encoded as ``encoding`` (io/speedmask.py's, the one the
+    bundle's ``<stem>_speed_params.yaml`` holds), published on ``mask_topic``."""
+    return FilterInfo(encoding.filter_type, encoding.base, encoding.multiplier, mask_topic)
+
+
+def keepout_filter_info(mask_topic: str) -> FilterInfo:
+    """The filter info of the keepout mask published on ``mask_topic``."""
+    return FilterInfo(KEEPOUT_FILTER_TYPE, 0.0, 1.0, mask_topic)
+
+
+def fill_filter_info(msg: Any, info: FilterInfo, frame_id: str, stamp: Any) -> Any:
+    """Write ``info`` into a nav2_msgs/CostmapFilterInfo (header, type, filter_mask_topic, base,
+    multiplier); returns the message."""
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    msg.type = int(info.filter_type)
+    msg.filter_mask_topic = info.mask_topic
+    msg.base = float(info.base)
+    msg.multiplier = float(info.multiplier)
+    return msg
+
+
+class SpeedMaskOutput:
+    """What a node publishes as its speed mask, from the borders and the prior.
+
+    While an enabled speed zone exists: io/speedmask.py's mask (the values the bundle's
+    ``<stem>_speed.yaml`` holds) and its encoding. Once the last one is gone (undone, removed,
+    disabled): one all-zero mask, i.e. no limit anywhere, so a latched / transient-local
+    subscriber (Nav2's SpeedFilter) does not keep a stale limit; then nothing until a zone is back.
+    A node that never had a zone publishes nothing. Message-free, shared by both nodes."""
+
+    def __init__(self) -> None:
+        self.published = False  # a mask with a limit is the last one out
+
+    def update(self, like: OccupancyGrid, borders: Sequence[Any]) -> tuple[OccupancyGrid, SpeedEncoding | None] | None:
+        """The mask to publish now and its encoding (None with the zero mask), or None: nothing
+        to publish. Raises BorderError (nothing changes) when the zones cannot share one mask,
+        e.g. percent and m/s limits mixed."""
+        zones = speed_zones(like, borders)
+        if zones:
+            mask, encoding = speed_mask(like, zones)
+            self.published = True
+            return mask, encoding
+        if not self.published:
+            return None
+        self.published = False
+        # 0 means "no limit" in every encoding of io/speedmask.py (SpeedEncoding.limit_of(0) is None).
+        return like.with_data(np.zeros(like.shape, dtype=np.int8)), None
 
 
 # ---------------------------------------------------------------------------------------------

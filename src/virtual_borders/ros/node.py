@@ -9,9 +9,14 @@ Topics (relative names; remap them, e.g. ``camera/image_raw:=/camera/rgb/image_r
 * publishes ``cmd_vel`` (geometry_msgs/Twist; only while a teaching is under way, plus the zero
   that stops it, so a navigation stack sharing the topic is not overridden), and, under the
   node's name: ``~map`` (the posterior, latched), ``~keepout_mask`` (latched, 100 = kept off),
-  ``~state`` (std_msgs/String, latched), ``~outcome`` (std_msgs/String, latched), ``~markers``
+  ``~speed_mask`` (latched; only once a speed zone exists: the Nav2 speed filter mask of
+  io/speedmask.py, all zero once the last zone is gone, see ``SpeedMaskOutput``), ``~state``
+  (std_msgs/String, latched), ``~outcome`` (std_msgs/String, latched), ``~markers``
   (visualization_msgs/MarkerArray) and ``~frame_done`` (std_msgs/Header: the stamp of each camera
   frame once it has been handled; the simulator bridge's lock-step waits for it);
+* sets the parameter ``~speed_filter_info`` (type, base, multiplier, mask_topic: what a Nav2
+  costmap_filter_info_server would announce for ``~speed_mask``; ROS 1 has no CostmapFilterInfo
+  message) while a speed mask is out, and deletes it on exit;
 * services ``~cancel``, ``~undo``, ``~save`` (std_srvs/Trigger), and the topic ``~remove``
   (std_msgs/String: a border id), since a Trigger request cannot carry the id.
 
@@ -36,8 +41,10 @@ from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
 from ..teaching.events import Outcome, OutcomeKind
 from .convert import (
+    FilterInfo,
     MarkerSpec,
     MessageError,
+    SpeedMaskOutput,
     fill_grid_msg,
     fill_marker_array,
     fill_twist,
@@ -47,6 +54,7 @@ from .convert import (
     matrix_from_transform,
     mount_from_base_camera,
     pose2d_from_transform,
+    speed_filter_info,
 )
 from .teach import NODE_NAME, FrameResult, ServiceResult, TeachCore, TeachParams, teach_params
 
@@ -58,6 +66,9 @@ CLOCK_SILENT_S = 1.0
 # After publishing the shutdown zero Twist, give rospy's publisher thread this long to send it
 # before the connections close (s).
 _SHUTDOWN_FLUSH_S = 0.2
+# The private parameter holding the speed mask's filter info (the node owns it: set while a speed
+# mask is out, deleted at start and on exit).
+SPEED_FILTER_INFO_PARAM = "~speed_filter_info"
 
 
 def warning_kind(site: str, text: str) -> str:
@@ -192,6 +203,12 @@ class TeachNode:
         self._cmd_pub = rospy.Publisher("cmd_vel", Twist, queue_size=1)
         self._map_pub = rospy.Publisher("~map", GridMsg, queue_size=1, latch=True)
         self._mask_pub = rospy.Publisher("~keepout_mask", GridMsg, queue_size=1, latch=True)
+        self._speed_pub = rospy.Publisher("~speed_mask", GridMsg, queue_size=1, latch=True)
+        self._speed = SpeedMaskOutput()
+        self._speed_info: FilterInfo | None = None  # the last info set on ~speed_filter_info
+        # An earlier run's info would describe a mask this node has not published.
+        with contextlib.suppress(KeyError):
+            rospy.delete_param(SPEED_FILTER_INFO_PARAM)
         self._state_pub = rospy.Publisher("~state", String, queue_size=10, latch=True)
         self._outcome_pub = rospy.Publisher("~outcome", String, queue_size=10, latch=True)
         self._markers_pub = rospy.Publisher("~markers", MarkerArray, queue_size=1, latch=True)
@@ -529,7 +546,29 @@ class TeachNode:
         mask = self.core.keepout()
         if mask is not None:
             self._mask_pub.publish(fill_grid_msg(self._GridMsg(), mask, frame, stamp))
+        self._publish_speed_mask(stamp)
         self._publish_markers()
+
+    def _publish_speed_mask(self, stamp: Any) -> None:
+        """``~speed_mask`` and ``~speed_filter_info`` (see ``SpeedMaskOutput``). The info goes up
+        before the mask, so a reader of both never sees a mask with the previous encoding."""
+        prior = self.core.base_prior
+        if prior is None:
+            return
+        try:
+            out = self._speed.update(prior, self.core.borders)
+        except VirtualBordersError as exc:
+            # The last mask stays out: a limit kept is safer than a limit dropped.
+            self._rospy.logerr("speed mask not updated: %s", exc)
+            return
+        if out is None:
+            return
+        grid, encoding = out
+        info = speed_filter_info(encoding, self._speed_pub.resolved_name) if encoding is not None else None
+        if info is not None and info != self._speed_info:
+            self._speed_info = info
+            self._rospy.set_param(SPEED_FILTER_INFO_PARAM, info.params())
+        self._speed_pub.publish(fill_grid_msg(self._GridMsg(), grid, self.params.map_frame, stamp))
 
     def _publish_markers(self) -> None:
         self._markers_pub.publish(
@@ -609,8 +648,8 @@ def run_teach_node(ros_args: Sequence[str], web: Any = None) -> int:
         rospy.loginfo("virtual_borders teaching node up")
         rospy.spin()
     finally:
-        for name in sorted(introduced):
-            # The master may be gone already; the parameters go with it then.
+        for name in [*("~" + n for n in sorted(introduced)), SPEED_FILTER_INFO_PARAM]:
+            # The master may be gone already (the parameters go with it then), or the name unset.
             with contextlib.suppress(Exception):
-                rospy.delete_param("~" + name)
+                rospy.delete_param(name)
     return 0

@@ -11,7 +11,12 @@ Topics (relative names, remappable with ``--ros-args -r``):
   a teaching is under way plus the zero that stops it, so a navigation stack sharing the topic is
   not overridden), and reliable + transient local, so late subscribers get the latest:
   ``~/map`` (the posterior), ``~/keepout_mask`` (100 = kept off; a Nav2 costmap_filter_info_server
-  may name it as its mask_topic), ``~/state``, ``~/outcome`` (std_msgs/String), ``~/markers``
+  may name it as its mask_topic), ``~/speed_mask`` (only once a speed zone exists: the Nav2 speed
+  filter mask of io/speedmask.py, all zero once the last zone is gone, see ``SpeedMaskOutput``),
+  ``~/speed_filter_params`` (std_msgs/String: its filter info as the YAML parameters of a Nav2
+  costmap_filter_info_server), ``~/speed_filter_info`` and ``~/keepout_filter_info``
+  (nav2_msgs/CostmapFilterInfo, only where nav2_msgs is importable: there is no wheel of it),
+  ``~/state``, ``~/outcome`` (std_msgs/String), ``~/markers``
   (visualization_msgs/MarkerArray); volatile: ``~/remove_result`` (std_msgs/String) and
   ``~/frame_done`` (std_msgs/Header: each camera frame's stamp once handled; the simulator
   bridge's lock-step waits for it);
@@ -27,6 +32,8 @@ the delivery).
 from __future__ import annotations
 
 import contextlib
+import importlib
+import json
 import math
 import os
 import signal
@@ -40,12 +47,17 @@ from typing import Any
 
 from ..app.params import FrameResult, ServiceResult, TeachCore
 from ..app.rosmsg import (
+    FilterInfo,
     MessageError,
+    SpeedMaskOutput,
+    fill_filter_info,
     fill_marker_array,
     fill_twist,
     grid_from_msg,
     image_from_msg,
     intrinsics_from_camera_info,
+    keepout_filter_info,
+    speed_filter_info,
 )
 from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
@@ -68,6 +80,22 @@ def latched_qos(depth: int = 1) -> Any:
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def costmap_filter_info_class() -> Any:
+    """nav2_msgs/msg/CostmapFilterInfo, or None where nav2_msgs is not importable (there is no
+    PyPI wheel of it, so a venv of ROS 2 wheels has none; a sourced ROS 2 with Nav2 has it)."""
+    try:
+        # By name: nav2_msgs has no entry in mypy's list of untyped ROS modules.
+        return importlib.import_module("nav2_msgs.msg").CostmapFilterInfo
+    except (ImportError, AttributeError):
+        return None
+
+
+def filter_params_yaml(info: FilterInfo) -> str:
+    """``info`` as the ``ros__parameters`` of a Nav2 costmap_filter_info_server (one line each;
+    JSON scalars are valid YAML)."""
+    return "".join(f"{key}: {json.dumps(value)}\n" for key, value in info.params().items())
 
 
 def sensor_qos(depth: int = 1) -> Any:
@@ -106,6 +134,24 @@ class TeachNode2:
         self._cmd_pub = node.create_publisher(TwistStamped if params.cmd_vel_stamped else Twist, "cmd_vel", 10)
         self._map_pub = node.create_publisher(GridMsg, "~/map", latched_qos())
         self._mask_pub = node.create_publisher(GridMsg, "~/keepout_mask", latched_qos())
+        self._speed_pub = node.create_publisher(GridMsg, "~/speed_mask", latched_qos())
+        self._speed_params_pub = node.create_publisher(String, "~/speed_filter_params", latched_qos())
+        self._speed = SpeedMaskOutput()
+        self._speed_info: FilterInfo | None = None  # the last speed filter info published
+        self._FilterInfo = costmap_filter_info_class()
+        self._speed_info_pub: Any = None
+        if self._FilterInfo is not None:
+            self._speed_info_pub = node.create_publisher(self._FilterInfo, "~/speed_filter_info", latched_qos())
+            keepout_info_pub = node.create_publisher(self._FilterInfo, "~/keepout_filter_info", latched_qos())
+            # Constant: the keepout mask's encoding never changes.
+            keepout_info_pub.publish(fill_filter_info(
+                self._FilterInfo(), keepout_filter_info(self._mask_pub.topic_name), p.map_frame,
+                node.get_clock().now().to_msg()))
+            self._keepout_info_pub = keepout_info_pub
+        else:
+            self._log.info("nav2_msgs is not importable: no ~/speed_filter_info or ~/keepout_filter_info "
+                           "(CostmapFilterInfo); ~/speed_filter_params has the speed filter info as parameters "
+                           "of a Nav2 costmap_filter_info_server")
         self._state_pub = node.create_publisher(String, "~/state", latched_qos())
         self._outcome_pub = node.create_publisher(String, "~/outcome", latched_qos())
         self._markers_pub = node.create_publisher(MarkerArray, "~/markers", latched_qos())
@@ -348,9 +394,35 @@ class TeachNode2:
         mask = self.core.keepout()
         if mask is not None:
             self._mask_pub.publish(fill_grid_msg2(self._GridMsg(), mask, frame, stamp))
+        self._publish_speed_mask(stamp)
         if self.core.posterior is not None:
             self._map_pub.publish(fill_grid_msg2(self._GridMsg(), self.core.posterior, frame, stamp))
         self._publish_markers()
+
+    def _publish_speed_mask(self, stamp: Any) -> None:
+        """``~/speed_mask`` and its filter info (see ``SpeedMaskOutput``). The info goes out only
+        when it changes (Nav2's SpeedFilter resubscribes to the mask on every info it gets) and
+        before the mask, so the filter reads the new mask with the new encoding."""
+        prior = self.core.base_prior
+        if prior is None:
+            return
+        try:
+            out = self._speed.update(prior, self.core.borders)
+        except VirtualBordersError as exc:
+            # The last mask stays out: a limit kept is safer than a limit dropped.
+            self._log.error(f"speed mask not updated: {exc}")
+            return
+        if out is None:
+            return
+        grid, encoding = out
+        frame = self.params.teach.map_frame
+        info = speed_filter_info(encoding, self._speed_pub.topic_name) if encoding is not None else None
+        if info is not None and info != self._speed_info:
+            self._speed_info = info
+            if self._speed_info_pub is not None:
+                self._speed_info_pub.publish(fill_filter_info(self._FilterInfo(), info, frame, stamp))
+            self._speed_params_pub.publish(self._String(data=filter_params_yaml(info)))
+        self._speed_pub.publish(fill_grid_msg2(self._GridMsg(), grid, frame, stamp))
 
     def _publish_markers(self) -> None:
         stamp = self.node.get_clock().now().to_msg()
