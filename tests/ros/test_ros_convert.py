@@ -370,13 +370,13 @@ def test_filter_info_says_what_the_bundles_params_files_say(tmp_path: Any) -> No
         return params
 
     keepout = server(keepout_filter_params(tmp_path / "k.yaml", mask_topic="/a/keepout"), "costmap_filter_info_server")
-    assert {k: keepout[k] for k in ("type", "base", "multiplier", "mask_topic")} == keepout_filter_info("/a/keepout").params()
+    keys = ("type", "base", "multiplier", "mask_topic")
+    assert {k: keepout[k] for k in keys} == keepout_filter_info("/a/keepout").params()
     for limits in (["30%"], ["0.3m/s", "2.4m/s"]):
         encoding = speed_encoding([SpeedLimit.parse(t) for t in limits])
         speed = server(speed_filter_params(tmp_path / "s.yaml", encoding, mask_topic="/a/speed"),
                        "speed_costmap_filter_info_server")
-        assert {k: speed[k] for k in ("type", "base", "multiplier", "mask_topic")} == \
-            speed_filter_info(encoding, "/a/speed").params()
+        assert {k: speed[k] for k in keys} == speed_filter_info(encoding, "/a/speed").params()
 
 
 # --- with real messages ------------------------------------------------------------------------

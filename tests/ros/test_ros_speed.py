@@ -41,7 +41,7 @@ def test_speed_mask_and_its_filter_info_then_the_zero_mask(ros_env: dict[str, st
     out_yaml.parent.mkdir()
     square = np.array([[0.5, 0.5], [1.5, 0.5], [1.5, 1.5], [0.5, 1.5]])
     slow, slower = Zone(square, SpeedLimit.parse("0.5m/s")), Zone(square + 0.4, SpeedLimit.parse("0.2m/s"))
-    registry = Registry(prior=prior_yaml).add(Border(square + [1.4, 0.0], np.array([2.4, 1.0])))
+    registry = Registry(prior=prior_yaml).add(Border(square + np.array([1.4, 0.0]), np.array([2.4, 1.0])))
     registry = registry.add(slow).add(slower)
     assert registry.ids() == ["b1", "b2", "b3"]
     save_registry(registry, registry_path_for(out_yaml))

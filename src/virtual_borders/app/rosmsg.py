@@ -30,11 +30,11 @@ from ..io.speedmask import SpeedEncoding, speed_mask
 # Distortion models whose coefficients OpenCV's functions take as they are.
 
 __all__ = [
+    "KEEPOUT_FILTER_TYPE",
     "KEEP_OFF_INSIDE_RGBA",
     "KEEP_OFF_OUTSIDE_RGBA",
     "RECORDING_RGBA",
     "SEED_RGBA",
-    "KEEPOUT_FILTER_TYPE",
     "Encoding",
     "FilterInfo",
     "MarkerShape",
