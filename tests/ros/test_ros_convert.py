@@ -315,6 +315,8 @@ def test_marker_specs_colour_by_side() -> None:
 
 
 def test_speed_mask_output_follows_the_zones_and_ends_with_a_zero_mask() -> None:
+    import yaml
+
     from virtual_borders.core.kinds.zone import SpeedLimit, Zone
     from virtual_borders.errors import BorderError
     from virtual_borders.io.speedmask import ABSOLUTE_TYPE
@@ -337,6 +339,7 @@ def test_speed_mask_output_follows_the_zones_and_ends_with_a_zero_mask() -> None
     assert np.all(mask.data[b] == 12) and np.all(mask.data[a & ~b] == 30) and np.all(mask.data[~(a | b)] == 0)
     info = speed_filter_info(encoding, "/virtual_borders/speed_mask")
     assert info.params() == {"type": 2, "base": 0.0, "multiplier": 0.01, "mask_topic": "/virtual_borders/speed_mask"}
+    assert yaml.safe_load(info.params_yaml()) == info.params()
 
     # Mixed units cannot share a mask: refused, and the last mask counts as still out.
     with pytest.raises(BorderError, match="cannot mix"):

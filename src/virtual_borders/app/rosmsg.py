@@ -11,6 +11,7 @@ optical frame (z forward, x right, y down).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -298,6 +299,10 @@ class FilterInfo:
         ``base``, ``multiplier``, ``mask_topic``), the layout of the bundle's filter params files."""
         return {"type": self.filter_type, "base": self.base, "multiplier": self.multiplier,
                 "mask_topic": self.mask_topic}
+
+    def params_yaml(self) -> str:
+        """``params()`` as YAML, one ``key: value`` line each (JSON scalars are valid YAML)."""
+        return "".join(f"{key}: {json.dumps(value)}\n" for key, value in self.params().items())
 
 
 def speed_filter_info(encoding: SpeedEncoding, mask_topic: str) -> FilterInfo:

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import contextlib
 import importlib
-import json
 import math
 import os
 import signal
@@ -90,12 +89,6 @@ def costmap_filter_info_class() -> Any:
         return importlib.import_module("nav2_msgs.msg").CostmapFilterInfo
     except (ImportError, AttributeError):
         return None
-
-
-def filter_params_yaml(info: FilterInfo) -> str:
-    """``info`` as the ``ros__parameters`` of a Nav2 costmap_filter_info_server (one line each;
-    JSON scalars are valid YAML)."""
-    return "".join(f"{key}: {json.dumps(value)}\n" for key, value in info.params().items())
 
 
 def sensor_qos(depth: int = 1) -> Any:
@@ -421,7 +414,7 @@ class TeachNode2:
             self._speed_info = info
             if self._speed_info_pub is not None:
                 self._speed_info_pub.publish(fill_filter_info(self._FilterInfo(), info, frame, stamp))
-            self._speed_params_pub.publish(self._String(data=filter_params_yaml(info)))
+            self._speed_params_pub.publish(self._String(data=info.params_yaml()))
         self._speed_pub.publish(fill_grid_msg2(self._GridMsg(), grid, frame, stamp))
 
     def _publish_markers(self) -> None:
