@@ -133,14 +133,14 @@ class TeachNode2:
         self._speed_info: FilterInfo | None = None  # the last speed filter info published
         self._FilterInfo = costmap_filter_info_class()
         self._speed_info_pub: Any = None
+        self._keepout_info_pub: Any = None
         if self._FilterInfo is not None:
             self._speed_info_pub = node.create_publisher(self._FilterInfo, "~/speed_filter_info", latched_qos())
-            keepout_info_pub = node.create_publisher(self._FilterInfo, "~/keepout_filter_info", latched_qos())
-            # Constant: the keepout mask's encoding never changes.
-            keepout_info_pub.publish(fill_filter_info(
+            self._keepout_info_pub = node.create_publisher(self._FilterInfo, "~/keepout_filter_info", latched_qos())
+            # Once: the keepout mask's encoding never changes.
+            self._keepout_info_pub.publish(fill_filter_info(
                 self._FilterInfo(), keepout_filter_info(self._mask_pub.topic_name), p.map_frame,
                 node.get_clock().now().to_msg()))
-            self._keepout_info_pub = keepout_info_pub
         else:
             self._log.info("nav2_msgs is not importable: no ~/speed_filter_info or ~/keepout_filter_info "
                            "(CostmapFilterInfo); ~/speed_filter_params has the speed filter info as parameters "
