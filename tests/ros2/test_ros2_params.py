@@ -31,6 +31,8 @@ def test_defaults_are_valid_and_declared_with_descriptors(rclpy_context: Any) ->
         assert (d.floating_point_range[0].from_value, d.floating_point_range[0].to_value) == RANGES["stale_timeout"]
         assert node.describe_parameter("green_id").integer_range[0].to_value == RANGES["green_id"][1]
         assert not node.has_parameter("camera_frame")  # no tf: the mount comes from camera_*
+        assert not node.has_parameter("web_port")  # the ROS 2 node serves no web page
+        assert params.teach.web_port == 0
     finally:
         node.destroy_node()
 

@@ -92,7 +92,8 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("prior_map_yaml", "", str, "prior map file (map_server YAML); empty: subscribe to the map topic"),
         P("output_yaml", "", str, "where ~save writes the posterior (YAML + image), its registry "
           "<stem>.borders.json, the Nav2 mask <stem>_keepout.yaml and its filter parameters "
-          "<stem>_keepout_params.yaml"),
+          "<stem>_keepout_params.yaml, and while a speed zone exists the speed mask <stem>_speed.yaml "
+          "and <stem>_speed_params.yaml"),
         P("auto_save", False, bool, "save to output_yaml after every taught border"),
         P("web_port", 0, int, "serve the live web page on 127.0.0.1 at this port (0: off); the URL "
           "with its token is logged"),

@@ -22,8 +22,9 @@ from ..errors import ConfigError
 NODE_NAME = "virtual_borders"
 
 # The ROS 1 node reads the camera mount from tf when camera_frame is set; without tf2 the
-# ROS 2 node takes it from the camera_* parameters only.
-_NOT_IN_ROS2 = frozenset({"camera_frame"})
+# ROS 2 node takes it from the camera_* parameters only. The live web page (web_port) is served
+# by the ROS 1 node only: declared here it would be accepted and do nothing.
+_NOT_IN_ROS2 = frozenset({"camera_frame", "web_port"})
 
 # Ranges of the numeric parameters (inclusive): wide enough for any robot this teaching suits,
 # narrow enough to catch a unit mistake (degrees for radians, mm for m).
