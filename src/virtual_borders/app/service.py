@@ -424,6 +424,10 @@ class TeachingService:
         word = "enabled" if enabled else "disabled"
         return self._edit(lambda ws: f"{word} border {ws.set_enabled(border_id, enabled).id}")
 
+    def update(self, border_id: str, **changes: Any) -> ServiceResult:
+        """Change fields of one border (e.g. a wall's width, a zone's speed limit)."""
+        return self._edit(lambda ws: f"changed border {ws.update(border_id.strip(), **changes).id}")
+
     def add_border(self, border: TaughtBorder) -> ServiceResult:
         """Add a border made elsewhere (e.g. drawn on the web page)."""
         return self._edit(lambda ws: f"added border {ws.add(border).id}")

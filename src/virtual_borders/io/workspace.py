@@ -560,6 +560,13 @@ class Workspace:
         self._edit(lambda r: r.updated(border_id, label=str(label)))
         return self._registry.get(border_id)
 
+    def update(self, border_id: str, **changes: Any) -> TaughtBorder:
+        """Change fields of one border in place, keeping its id and place in the list (e.g. a
+        wall's ``width``, a zone's ``limit``); the kind's own checks apply, and a change the
+        bundle cannot encode (a zone's unit mixed with the others') is refused at the save."""
+        self._edit(lambda r: r.updated(border_id, **changes))
+        return self._registry.get(border_id)
+
     def reanchor(self, new_prior: Path) -> None:
         """Keep the borders, but on a new prior of the same place (after re-mapping)."""
         new_prior = Path(new_prior).expanduser()
@@ -655,13 +662,10 @@ class Workspace:
         posterior = reg.posterior(self.prior)
         files += self.encode_output("posterior", paths, posterior)
         files += self.encode_output("keepout", paths)
-        zones = speed_zones(self.prior, reg.borders)
+        zones = any(isinstance(b, Zone) and b.enabled for b in reg.borders)
         if zones:
             # Refused here (mixed % and m/s, a limit below the mask's step) before anything is written.
-            mask, encoding = speed_mask(self.prior, zones)
-            files += list(encode_map(mask, paths.speed, mode=MapMode.SCALE))
-            sparams = speed_filter_params(paths.speed.resolve(), encoding, frame_id=self.frame_id)
-            files.append((paths.speed_params, sparams.encode("utf-8")))
+            files += self.encode_output("speed", paths)
         folder = paths.registry.resolve().parent
         outputs = {role: os.path.relpath(p.resolve(), folder) for role, p in paths.outputs(bool(zones)).items()}
         checksums = {os.path.relpath(Path(f).resolve(), folder): hashlib.sha256(d).hexdigest() for f, d in files}
@@ -683,8 +687,9 @@ class Workspace:
         self, role: str, paths: BundlePaths, posterior: OccupancyGrid | None = None
     ) -> list[tuple[Path, bytes]]:
         """The files of one output of the current registry, encoded but not written: ``posterior``
-        (YAML + image, in the mode its values need) or ``keepout`` (mask YAML + image + filter
-        parameters). The save writes them; the web page offers them as downloads."""
+        (YAML + image, in the mode its values need), ``keepout`` (mask YAML + image + filter
+        parameters) or ``speed`` (the speed filter mask + its parameters; ConfigError when no
+        enabled zone exists). The save writes them; the web page offers them as downloads."""
         borders = self._registry.borders
         if role == "posterior":
             grid = posterior if posterior is not None else self.posterior
@@ -694,7 +699,16 @@ class Workspace:
             params = keepout_filter_params(paths.keepout.resolve(), frame_id=self.frame_id)
             files.append((paths.keepout_params, params.encode("utf-8")))
             return files
-        raise ConfigError(f"output role: expected posterior or keepout, got {role!r}")
+        if role == "speed":
+            zones = speed_zones(self.prior, borders)
+            if not zones:
+                raise ConfigError("output role speed: no enabled speed zone, so there is no speed mask")
+            mask, encoding = speed_mask(self.prior, zones)
+            files = list(encode_map(mask, paths.speed, mode=MapMode.SCALE))
+            sparams = speed_filter_params(paths.speed.resolve(), encoding, frame_id=self.frame_id)
+            files.append((paths.speed_params, sparams.encode("utf-8")))
+            return files
+        raise ConfigError(f"output role: expected posterior, keepout or speed, got {role!r}")
 
     def _stale_outputs(self, paths: BundlePaths, files: list[tuple[Path, bytes]]) -> tuple[Path, ...]:
         """Speed mask files the previous save wrote that this one does not (no zone is left)."""

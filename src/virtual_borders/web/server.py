@@ -6,11 +6,15 @@ Routes (every one needs the token, see ``security``)::
     GET  /static/<file>            its script and style (only the files shipped in static/)
     GET  /api/state                the snapshot: map, borders, live teaching
     GET  /api/map.png?level=…      the map image: overview (downscaled) or full
-    POST /api/borders              draw a border {polygon, side | seed, label}
+    POST /api/borders              draw a border {kind, polygon | line, side | seed, width, extend,
+                                   speed_limit, label} (see ``backend.drawn_border``)
+    POST /api/preview              the same body: what it would keep off, nothing written
     POST /api/borders/<id>/enabled {enabled}      POST /api/borders/<id>/label {label}
+    POST /api/borders/<id>/width {width}          POST /api/borders/<id>/speed_limit {speed_limit}
+    GET  /api/borders/<id>/region  a split's kept-off region as an image
     DELETE /api/borders/<id>       POST /api/undo
     POST /api/teaching/<cancel|undo|save>          (live teaching only)
-    GET  /api/download/<posterior|keepout>         a zip of that role's files
+    GET  /api/download/<posterior|keepout|speed>   a zip of that role's files
     GET  /api/camera.jpg           the newest camera frame (live teaching only)
     WS   /ws                       pushes "borders" and "live" messages
 
@@ -166,15 +170,21 @@ def build_app(backend: Backend, access: Access, poll_s: float = POLL_S) -> Any:
     async def draw(request: Request) -> Response:
         return await call(backend.draw, await body_of(request))
 
-    async def enabled(request: Request) -> Response:
-        body = await body_of(request)
-        arg = body.get("enabled") if isinstance(body, dict) else None
-        return await call(backend.edit, "enabled", request.path_params["bid"], arg)
+    async def preview(request: Request) -> Response:
+        return await call(backend.preview, await body_of(request))
 
-    async def label(request: Request) -> Response:
-        body = await body_of(request)
-        arg = body.get("label") if isinstance(body, dict) else None
-        return await call(backend.edit, "label", request.path_params["bid"], arg)
+    def field_edit(key: str) -> Callable[[Request], Awaitable[Response]]:
+        """POST /api/borders/<id>/<key> {key: value}: one field of one border."""
+
+        async def handler(request: Request) -> Response:
+            body = await body_of(request)
+            arg = body.get(key) if isinstance(body, dict) else None
+            return await call(backend.edit, key, request.path_params["bid"], arg)
+
+        return handler
+
+    async def region(request: Request) -> Response:
+        return await call(backend.region, request.path_params["bid"])
 
     async def remove(request: Request) -> Response:
         return await call(backend.edit, "remove", request.path_params["bid"])
@@ -249,8 +259,10 @@ def build_app(backend: Backend, access: Access, poll_s: float = POLL_S) -> Any:
         Route("/api/state", state),
         Route("/api/map.png", map_png),
         Route("/api/borders", draw, methods=["POST"]),
-        Route("/api/borders/{bid}/enabled", enabled, methods=["POST"]),
-        Route("/api/borders/{bid}/label", label, methods=["POST"]),
+        Route("/api/preview", preview, methods=["POST"]),
+        *(Route(f"/api/borders/{{bid}}/{key}", field_edit(key), methods=["POST"])
+          for key in ("enabled", "label", "width", "speed_limit")),
+        Route("/api/borders/{bid}/region", region),
         Route("/api/borders/{bid}", remove, methods=["DELETE"]),
         Route("/api/undo", undo, methods=["POST"]),
         Route("/api/teaching/{what}", teaching, methods=["POST"]),

@@ -9,11 +9,16 @@ const TOKEN = new URLSearchParams(location.search).get("token") || "";
 const SVGNS = "http://www.w3.org/2000/svg";
 const $ = (id) => document.getElementById(id);
 const svg = $("map"), world = $("world");
-const layers = { borders: $("layer-borders"), live: $("layer-live"), draw: $("layer-draw") };
+const layers = {
+  borders: $("layer-borders"), live: $("layer-live"), draw: $("layer-draw"),
+  regions: $("layer-regions"), labels: $("layer-labels"),   // these two in image pixels, not metres
+};
 
 const vb = {              // state, also read by the browser tests and the benchmark
   meta: null, borders: [], version: -1, hovered: null, selected: null,
-  drawing: null,          // {points: [[x, y]...], seedPending: bool} while drawing
+  drawing: null,          // {kind, points: [[x, y]...], seedPending: bool, preview} while drawing
+  regions: {},            // a split's kept-off region image by border (its drawing has no fill)
+  defaults: null,         // the CLI's wall width and extension (from the server)
   view: null,             // SVG viewBox [x, y, w, h] in image pixels
   ready: false, detail: false, liveCount: 0, live: null, connected: false,
 };
@@ -46,6 +51,11 @@ function mapToPixelMatrix(m) {
   // px = (c*dx + s*dy)/res ; py = H - (-s*dx + c*dy)/res   with d = p - origin
   const [ox, oy, th] = m.origin, r = m.resolution, c = Math.cos(th), s = Math.sin(th), H = m.height;
   return [c / r, s / r, s / r, -c / r, -(c * ox + s * oy) / r, H + (-s * ox + c * oy) / r];
+}
+
+function worldToImage(p) {
+  const [a, b, c, d, e, f] = mapToPixelMatrix(vb.meta);
+  return [a * p[0] + c * p[1] + e, b * p[0] + d * p[1] + f];
 }
 
 function clientToWorld(cx, cy) {
@@ -96,6 +106,9 @@ function rescale() {
   // Dots keep their size on screen at every zoom.
   const k = metresPerScreenPixel();
   for (const c of svg.querySelectorAll("circle[data-px]")) c.setAttribute("r", k * Number(c.dataset.px));
+  // Labels live in image pixels: k / resolution image pixels per screen pixel.
+  const kp = vb.meta ? k / vb.meta.resolution : 1;
+  for (const t of svg.querySelectorAll("text[data-px]")) t.setAttribute("font-size", kp * Number(t.dataset.px));
   for (const p of svg.querySelectorAll("path[data-robot]")) drawRobotShape(p, k);
 }
 
@@ -153,11 +166,19 @@ function setBorders(msg) {
   if (vb.selected && !vb.borders.some((b) => b.id === vb.selected)) vb.selected = null;
   renderBorders();
   renderTable();
+  $("dl-speed").hidden = !vb.borders.some((b) => b.kind === "zone" && b.enabled);
+}
+
+function ringCentre(ring) {
+  let x = 0, y = 0;
+  for (const p of ring) { x += p[0]; y += p[1]; }
+  return [x / ring.length, y / ring.length];
 }
 
 function renderBorders() {
   const g = layers.borders;
   g.textContent = "";
+  layers.labels.textContent = "";
   const m = vb.meta;
   if (!m) return;
   const r = m.resolution;
@@ -167,24 +188,62 @@ function renderBorders() {
   });
   for (const b of vb.borders) {
     const d = b.drawing;
-    const cls = ["b", "keepoff-" + d.keep_off];
+    const cls = ["b", "keepoff-" + d.keep_off, "kind-" + b.kind];
     if (!b.enabled) cls.push("disabled");
     if (b.id === vb.hovered) cls.push("hover");
     if (b.id === vb.selected) cls.push("selected");
     const bg = el("g", { class: cls.join(" "), "data-id": b.id }, g);
     for (const ring of d.fills) {
-      el("path", { d: pathD(ring, true), class: d.keep_off === "outside" ? "fill-working" : "fill-keepoff" }, bg);
+      const fill = d.keep_off === "outside" ? "fill-working" : d.keep_off === "none" ? "fill-zone" : "fill-keepoff";
+      el("path", { d: pathD(ring, true), class: fill }, bg);
       if (d.keep_off === "outside") el("path", { d: pathD(ext, true) + pathD(ring, true), class: "fill-outside" }, bg);
     }
     for (const o of d.outlines) {
-      const p = el("path", { d: pathD(o.points, o.closed), class: "line" }, bg);
-      if (d.width > 0) { p.setAttribute("style", `stroke-width:${d.width};vector-effect:none`); }
+      // A wall's band: a round-capped stroke of its width is exactly "within width/2 of the line".
+      if (d.width > 0) el("path", { d: pathD(o.points, o.closed), class: "band", "stroke-width": d.width }, bg);
+      el("path", { d: pathD(o.points, o.closed), class: "line" }, bg);
     }
-    if (d.seed) el("circle", { cx: d.seed[0], cy: d.seed[1], "data-px": 3, class: "seed" }, bg);
+    if (d.seed) el("circle", { cx: d.seed[0], cy: d.seed[1], "data-px": 4, class: "seed" }, bg);
+    if (b.speed_limit && d.fills.length) {
+      const [px, py] = worldToImage(ringCentre(d.fills[0]));
+      const t = el("text", { x: px, y: py, "data-px": 13, class: "zone-label" + (b.enabled ? "" : " disabled"),
+        "text-anchor": "middle", "dominant-baseline": "middle", "data-id": b.id }, layers.labels);
+      t.textContent = b.speed_limit;
+    }
     bg.addEventListener("mouseenter", () => setHover(b.id));
     bg.addEventListener("mouseleave", () => setHover(null));
   }
+  renderRegions();
   rescale();
+}
+
+function regionImage(g, reg, cls, id) {
+  const im = el("image", { x: reg.x, y: reg.y, width: reg.w, height: reg.h, href: reg.href,
+    preserveAspectRatio: "none", class: cls }, g);
+  if (id) im.dataset.id = id;
+  return im;
+}
+
+function renderRegions() {
+  // Saved splits: their region comes from the server (it depends on the map), once per split.
+  const g = layers.regions;
+  g.textContent = "";
+  for (const b of vb.borders) {
+    if (b.kind !== "split") continue;
+    const key = b.id + "@" + b.created + "@" + JSON.stringify(b.drawing.outlines);
+    const got = vb.regions[key];
+    if (got === undefined) {
+      vb.regions[key] = null; // asked
+      fetch(q(`/api/borders/${encodeURIComponent(b.id)}/region`)).then((res) => res.json()).then((data) => {
+        vb.regions[key] = data.region || false;
+        renderRegions(); rescale();
+      }).catch(() => { vb.regions[key] = false; });
+      continue;
+    }
+    if (got) regionImage(g, got, "region" + (b.enabled ? "" : " disabled"), b.id);
+  }
+  const pv = vb.drawing && vb.drawing.preview;
+  if (pv && pv.data.region) regionImage(g, pv.data.region, "region preview");
 }
 
 function setHover(id) {
@@ -207,15 +266,17 @@ function renderTable() {
     if (!b.enabled) tr.classList.add("disabled");
     if (b.id === vb.hovered) tr.classList.add("hover");
     if (b.id === vb.selected) tr.classList.add("selected");
-    const cells = [b.id, b.kind, b.side, b.area_m2 == null ? "" : Number(b.area_m2).toFixed(2), b.source,
+    const side = b.drawing.keep_off === "none" ? "limits speed" : b.side;
+    const cells = [b.id, b.kind, side, b.area_m2 == null ? "" : Number(b.area_m2).toFixed(2), b.source,
       (b.created_utc || "").replace("T", " ").slice(0, 16)];
     cells.forEach((text, i) => {
       const td = document.createElement("td");
       td.textContent = text;
-      if (i === 2) td.className = "side-" + b.side;
+      if (i === 2) td.className = "side-" + b.drawing.keep_off;
       if (i === 5) td.title = (b.created_utc || "") + " (UTC)";
       tr.appendChild(td);
     });
+    tr.appendChild(detailCell(b));
     const lab = document.createElement("td");
     const input = document.createElement("input");
     input.type = "text"; input.value = b.label || ""; input.className = "label"; input.placeholder = "label";
@@ -239,15 +300,63 @@ function renderTable() {
   }
 }
 
+function detailCell(b) {
+  // A wall's width and a zone's limit are edited in place (through the same edit path as the rest).
+  const td = document.createElement("td");
+  td.className = "detail";
+  const field = (cls, value, key, parse, title) => {
+    const input = document.createElement("input");
+    input.type = "text"; input.className = cls; input.value = value; input.title = title;
+    input.addEventListener("keydown", (ev) => { if (ev.key === "Enter") input.blur(); if (ev.key === "Escape") { input.value = value; input.blur(); } });
+    input.addEventListener("change", async () => {
+      const ok = await api("POST", `/api/borders/${encodeURIComponent(b.id)}/${key}`, { [key]: parse(input.value) });
+      if (!ok) input.value = value;
+    });
+    td.appendChild(input);
+    return input;
+  };
+  if (b.kind === "wall") {
+    field("width", String(b.drawing.width), "width", numberOr, "wall width (m); Enter saves");
+    td.appendChild(document.createTextNode(" m"));
+    const rest = b.detail.replace(/^width [^,]*(, )?/, "");
+    if (rest) { const s = document.createElement("span"); s.className = "muted"; s.textContent = " " + rest; td.appendChild(s); }
+  } else if (b.kind === "zone") {
+    field("limit", b.speed_limit, "speed_limit", (v) => v.trim(), "speed limit: 30% or 0.3m/s; Enter saves");
+  } else {
+    td.textContent = b.detail || "";
+  }
+  return td;
+}
+
 // ------------------------------------------------------------------ drawing
 
 function side() { return document.querySelector("input[name=side]:checked").value; }
+function kind() { return document.querySelector("input[name=kind]:checked").value; }
+const OPEN_KINDS = ["wall", "split"];
+
+function numberOr(text) {
+  // A number when it is one; else the text itself, so the server names what was wrong.
+  const t = String(text).trim();
+  if (t === "") return null;
+  const n = Number(t);
+  return Number.isFinite(n) ? n : t;
+}
+
+function showOptions() {
+  const k = kind();
+  for (const e of document.querySelectorAll("#tools .opt")) e.hidden = e.dataset.kind !== k;
+}
+for (const r of document.querySelectorAll("input[name=kind]")) {
+  r.addEventListener("change", () => { if (vb.drawing) stopDrawing(); showOptions(); });
+}
 
 function startDrawing() {
-  vb.drawing = { points: [], seedPending: false };
+  vb.drawing = { kind: kind(), points: [], seedPending: false, preview: null };
   svg.classList.add("drawing");
   $("btn-draw").classList.add("active");
-  hint("click the vertices; click the first one, double-click or press Enter to finish; Esc cancels");
+  hint(OPEN_KINDS.includes(vb.drawing.kind)
+    ? "click the points of the line; double-click or press Enter to finish; Esc cancels"
+    : "click the vertices; click the first one, double-click or press Enter to finish; Esc cancels");
   renderDrawing();
 }
 
@@ -255,8 +364,10 @@ function stopDrawing() {
   vb.drawing = null;
   svg.classList.remove("drawing");
   $("btn-draw").classList.remove("active");
+  $("confirm").hidden = true;
   hint("");
   layers.draw.textContent = "";
+  renderRegions();
 }
 
 function hint(text) { const h = $("hint"); h.textContent = text; h.classList.toggle("on", !!text); }
@@ -264,36 +375,76 @@ function hint(text) { const h = $("hint"); h.textContent = text; h.classList.tog
 function onMapClick(ev) {
   const d = vb.drawing;
   if (!d) {
-    const g = ev.target.closest("g.b");
+    const g = ev.target.closest("[data-id]");
     select(g ? g.dataset.id : null);
     return;
   }
   const p = clientToWorld(ev.clientX, ev.clientY);
-  if (d.seedPending) { finish(p); return; }
+  if (d.seedPending) { seedClicked(p); return; }
   const k = metresPerScreenPixel();
-  if (d.points.length >= 3 && Math.hypot(p[0] - d.points[0][0], p[1] - d.points[0][1]) < 8 * k) { closePolygon(); return; }
+  const open = OPEN_KINDS.includes(d.kind);
+  if (!open && d.points.length >= 3 && Math.hypot(p[0] - d.points[0][0], p[1] - d.points[0][1]) < 8 * k) { closeShape(); return; }
   const last = d.points[d.points.length - 1];
   if (last && Math.hypot(p[0] - last[0], p[1] - last[1]) < 2 * k) return; // the second click of a double-click
   d.points.push(p);
   renderDrawing();
 }
 
-function closePolygon() {
+function closeShape() {
   const d = vb.drawing;
-  if (!d || d.points.length < 3) { status("a border needs at least 3 vertices", true); return; }
-  if (side() === "seed") {
+  if (!d) return;
+  const need = OPEN_KINDS.includes(d.kind) ? 2 : 3;
+  if (d.points.length < need) { status(`a ${d.kind} needs at least ${need} points`, true); return; }
+  if ((d.kind === "polygon" && side() === "seed") || d.kind === "split") {
     d.seedPending = true;
-    hint("now click the side to keep off (inside or outside the polygon); Esc cancels");
+    hint(d.kind === "split"
+      ? "now click the side of the line to keep off; the region is shown before it is saved; Esc cancels"
+      : "now click the side to keep off (inside or outside the polygon); Esc cancels");
     renderDrawing();
     return;
   }
-  finish(null);
+  finish(bodyOf(d, null));
 }
 
-async function finish(seed) {
-  const d = vb.drawing;
+function bodyOf(d, seed) {
+  // The request for what is drawn, in the server's vocabulary (backend.drawn_border).
+  if (d.kind === "wall") {
+    return { kind: "wall", line: d.points, width: numberOr($("opt-width").value),
+      extend: $("opt-extend").checked ? numberOr($("opt-extend-m").value) : null };
+  }
+  if (d.kind === "split") return { kind: "split", line: d.points, seed, extend: numberOr($("opt-split-extend").value) };
+  if (d.kind === "zone") return { kind: "zone", polygon: d.points, speed_limit: $("opt-limit").value.trim() + $("opt-unit").value };
   const body = { polygon: d.points };
   if (seed) body.seed = seed; else body.side = side();
+  return body;
+}
+
+async function seedClicked(seed) {
+  const d = vb.drawing;
+  if (d.kind !== "split") { finish(bodyOf(d, seed)); return; }
+  // A split: show what it keeps off first (the server fills the region through the core).
+  const body = bodyOf(d, seed);
+  d.preview = null;
+  d.seed = seed;
+  $("confirm").hidden = true;
+  renderDrawing();
+  const data = await api("POST", "/api/preview", body);
+  if (vb.drawing !== d) return; // cancelled meanwhile
+  if (!data) { renderDrawing(); return; }  // the error is in the status line; another click retries
+  d.preview = { body, data };
+  status("", false);
+  $("confirm-text").textContent = `keeps off ${data.cells} cells (${Number(data.area_m2).toFixed(2)} m²); ${data.detail}`;
+  $("confirm").hidden = false;
+  hint("Enter or save keeps this split; click elsewhere for the other side; Esc cancels");
+  renderDrawing();
+}
+
+function confirmPreview() {
+  const d = vb.drawing;
+  if (d && d.preview) finish(d.preview.body);
+}
+
+async function finish(body) {
   stopDrawing();
   vb.pending = performance.now();
   await api("POST", "/api/borders", body);
@@ -303,27 +454,46 @@ function renderDrawing() {
   const g = layers.draw;
   g.textContent = "";
   const d = vb.drawing;
+  renderRegions();
   if (!d) return;
+  const open = OPEN_KINDS.includes(d.kind);
   const pts = d.points.slice();
   if (!d.seedPending && vb.cursor) pts.push(vb.cursor);
-  el("path", { d: pathD(pts, d.seedPending), class: "draw-line" }, g);
+  if (d.kind === "wall") {
+    const w = Number($("opt-width").value);
+    if (w > 0) el("path", { d: pathD(pts, false), class: "draw-band", "stroke-width": w }, g);
+  }
+  el("path", { d: pathD(pts, d.seedPending && !open), class: "draw-line" }, g);
+  if (d.preview) {
+    // The line as it will be saved: its ends extended to the walls.
+    for (const o of d.preview.data.drawing.outlines) el("path", { d: pathD(o.points, o.closed), class: "preview-line" }, g);
+  }
   for (const p of d.points) el("circle", { cx: p[0], cy: p[1], "data-px": 4, class: "draw-vertex" }, g);
+  if (d.seed && d.seedPending) el("circle", { cx: d.seed[0], cy: d.seed[1], "data-px": 5, class: "draw-seed" }, g);
   rescale();
 }
 
-svg.addEventListener("dblclick", (ev) => { if (vb.drawing && !vb.drawing.seedPending) { ev.preventDefault(); closePolygon(); } });
+svg.addEventListener("dblclick", (ev) => { if (vb.drawing && !vb.drawing.seedPending) { ev.preventDefault(); closeShape(); } });
 $("btn-draw").addEventListener("click", () => (vb.drawing ? stopDrawing() : startDrawing()));
 $("btn-undo").addEventListener("click", () => api("POST", "/api/undo"));
+$("btn-confirm").addEventListener("click", confirmPreview);
+$("btn-discard").addEventListener("click", () => { stopDrawing(); status("drawing cancelled", false); });
 
 window.addEventListener("keydown", (ev) => {
-  const typing = ev.target.tagName === "INPUT" && ev.target.type === "text";
+  const typing = ev.target.tagName === "INPUT" && (ev.target.type === "text" || ev.target.type === "number");
   if (ev.key === "Escape" && vb.drawing) { stopDrawing(); status("drawing cancelled", false); ev.preventDefault(); return; }
   if (typing) return;
-  if (ev.key === "Enter" && vb.drawing && !vb.drawing.seedPending) { closePolygon(); ev.preventDefault(); return; }
+  if (ev.key === "Enter" && vb.drawing) {
+    if (vb.drawing.preview) confirmPreview(); else if (!vb.drawing.seedPending) closeShape();
+    ev.preventDefault();
+    return;
+  }
   if ((ev.ctrlKey || ev.metaKey) && (ev.key === "z" || ev.key === "Z")) {
     ev.preventDefault();
-    if (vb.drawing && vb.drawing.points.length) { vb.drawing.points.pop(); vb.drawing.seedPending = false; renderDrawing(); }
-    else if (!vb.drawing) api("POST", "/api/undo");
+    if (vb.drawing && vb.drawing.points.length) {
+      vb.drawing.points.pop(); vb.drawing.seedPending = false; vb.drawing.preview = null; vb.drawing.seed = null;
+      $("confirm").hidden = true; renderDrawing();
+    } else if (!vb.drawing) api("POST", "/api/undo");
   }
 });
 
@@ -399,6 +569,7 @@ function onMessage(msg) {
   if (msg.type === "hello") {
     vb.helloAt = performance.now();
     if (msg.map) setMap(msg.map);
+    if (msg.defaults && !vb.defaults) setDefaults(msg.defaults);
     vb.version = -1;
     setBorders(msg.borders);
     if (msg.teaching) setLive(msg.teaching);
@@ -418,7 +589,16 @@ function connect() {
   };
 }
 
+function setDefaults(d) {
+  vb.defaults = d;
+  $("opt-width").value = d.wall_width_m;
+  $("opt-extend-m").value = d.extend_m;
+  $("opt-split-extend").value = d.extend_m;
+}
+
 $("dl-posterior").href = q("/api/download/posterior");
 $("dl-keepout").href = q("/api/download/keepout");
+$("dl-speed").href = q("/api/download/speed");
+showOptions();
 if (!TOKEN) status("missing access token: open the URL the server printed (with ?token=…)", true);
 connect();
