@@ -268,7 +268,7 @@ function renderTable() {
     if (b.id === vb.selected) tr.classList.add("selected");
     const side = b.drawing.keep_off === "none" ? "limits speed" : b.side;
     const cells = [b.id, b.kind, side, b.area_m2 == null ? "" : Number(b.area_m2).toFixed(2), b.source,
-      (b.created_utc || "").replace("T", " ").slice(0, 16)];
+      (b.created_utc || "").replace("T", " ").slice(5, 16)];  // month-day hour:minute; the year in the title
     cells.forEach((text, i) => {
       const td = document.createElement("td");
       td.textContent = text;
@@ -290,7 +290,7 @@ function renderTable() {
     on.appendChild(box); tr.appendChild(on);
     const rm = document.createElement("td");
     const btn = document.createElement("button");
-    btn.textContent = "remove"; btn.className = "remove";
+    btn.textContent = "✕"; btn.className = "remove"; btn.title = "remove this border";
     btn.addEventListener("click", () => api("DELETE", `/api/borders/${encodeURIComponent(b.id)}`));
     rm.appendChild(btn); tr.appendChild(rm);
     tr.addEventListener("mouseenter", () => setHover(b.id));
@@ -315,15 +315,15 @@ function detailCell(b) {
     td.appendChild(input);
     return input;
   };
+  // The whole description on hover; in the cell its first part, so the list stays one line a border.
+  td.title = b.detail || "";
   if (b.kind === "wall") {
     field("width", String(b.drawing.width), "width", numberOr, "wall width (m); Enter saves");
-    td.appendChild(document.createTextNode(" m"));
-    const rest = b.detail.replace(/^width [^,]*(, )?/, "");
-    if (rest) { const s = document.createElement("span"); s.className = "muted"; s.textContent = " " + rest; td.appendChild(s); }
+    td.appendChild(document.createTextNode(" m wide"));
   } else if (b.kind === "zone") {
     field("limit", b.speed_limit, "speed_limit", (v) => v.trim(), "speed limit: 30% or 0.3m/s; Enter saves");
   } else {
-    td.textContent = b.detail || "";
+    td.textContent = (b.detail || "").split(/, (?![^(]*\))/)[0];  // not at the comma of "(x, y)"
   }
   return td;
 }
