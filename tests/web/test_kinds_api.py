@@ -228,7 +228,8 @@ def test_preview_writes_nothing_and_shows_the_cores_region(editor: Editor) -> No
     assert img["href"].startswith("data:image/png;base64,")
     status, body = _call(editor, "POST", "/api/preview", _wall(g, extend=2.0))
     assert status == 200 and body["region"] is None and len(body["drawing"]["outlines"][0]["points"]) == 4
-    status, body = _call(editor, "POST", "/api/preview", _split(g, extend=0, line=[at(g, 60.5, 30.0), at(g, 60.5, 50.0)]))
+    short = [at(g, 60.5, 30.0), at(g, 60.5, 50.0)]
+    status, body = _call(editor, "POST", "/api/preview", _split(g, extend=0, line=short))
     assert status == 400 and "leaks round an end of the line" in body["error"]
     assert _bundle_bytes(editor) == before
 
