@@ -258,9 +258,10 @@ def drawn_border(body: Any, grid: OccupancyGrid, created: float,
         limit = parse_speed_limit(body.get("speed_limit"))
         common = _common(body, created, value=False)
         try:
-            # Simple first: a crossing is named, where the area check would only say "no area".
-            check_simple(polygon, "zone polygon")
+            # The kind's own checks first (they say "no area" for points on a line), then the
+            # CLI's polygon rule: a zone that crosses itself has no clear inside either.
             border = Zone(polygon, limit, **common)
+            check_simple(border.polygon, "zone polygon")
         except BorderError as exc:
             raise BorderError(f"polygon: {exc}") from None
         check_covers_cells(grid, border)
@@ -268,8 +269,6 @@ def drawn_border(body: Any, grid: OccupancyGrid, created: float,
         return border
     common = _common(body, created)
     try:
-        # The CLI's rule: a border that crosses itself has no clear inside.
-        check_simple(polygon, "border polygon")
         if body.get("seed") is not None:
             seed = np.array(_number_pair(body["seed"], "seed"))
             border = Border(polygon, seed, **common)
@@ -279,6 +278,8 @@ def drawn_border(body: Any, grid: OccupancyGrid, created: float,
             if side not in sides:
                 raise BorderError(f"side: expected one of {', '.join(sides)} (or a seed point), got {side!r}")
             border = Border.with_side(polygon, KeepOffSide(side), **common)
+        # The CLI's rule, after the border's own checks: a border that crosses itself has no clear inside.
+        check_simple(border.polygon, "border polygon")
     except BorderError as exc:
         raise BorderError(f"polygon: {exc}") from None
     check_covers_cells(grid, border)

@@ -427,11 +427,13 @@ async function seedClicked(seed) {
   d.preview = null;
   d.seed = seed;
   $("confirm").hidden = true;
+  renderRegions(); // not on every mouse move: the region image is decoded each time it is placed
   renderDrawing();
   const data = await api("POST", "/api/preview", body);
   if (vb.drawing !== d) return; // cancelled meanwhile
   if (!data) { renderDrawing(); return; }  // the error is in the status line; another click retries
   d.preview = { body, data };
+  renderRegions();
   status("", false);
   $("confirm-text").textContent = `keeps off ${data.cells} cells (${Number(data.area_m2).toFixed(2)} m²); ${data.detail}`;
   $("confirm").hidden = false;
@@ -454,7 +456,6 @@ function renderDrawing() {
   const g = layers.draw;
   g.textContent = "";
   const d = vb.drawing;
-  renderRegions();
   if (!d) return;
   const open = OPEN_KINDS.includes(d.kind);
   const pts = d.points.slice();
@@ -492,7 +493,7 @@ window.addEventListener("keydown", (ev) => {
     ev.preventDefault();
     if (vb.drawing && vb.drawing.points.length) {
       vb.drawing.points.pop(); vb.drawing.seedPending = false; vb.drawing.preview = null; vb.drawing.seed = null;
-      $("confirm").hidden = true; renderDrawing();
+      $("confirm").hidden = true; renderRegions(); renderDrawing();
     } else if (!vb.drawing) api("POST", "/api/undo");
   }
 });
