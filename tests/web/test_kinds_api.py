@@ -291,3 +291,21 @@ def test_live_page_edits_the_new_kinds_through_the_service() -> None:
         assert status == 200 and isinstance(service.borders[1], Zone) and str(service.borders[1].limit) == "10%"
     finally:
         page.stop()
+
+
+def test_the_new_routes_need_the_token(editor: Editor) -> None:
+    g = _grid(editor)
+    assert _call(editor, "POST", "/api/borders", _split(g))[0] == 200
+    before = _bundle_bytes(editor)
+    for method, path, body in (("POST", "/api/preview", _split(g)), ("GET", "/api/borders/b1/region", None),
+                               ("POST", "/api/borders/b1/width", {"width": 0.3}),
+                               ("POST", "/api/borders/b1/speed_limit", {"speed_limit": "20%"}),
+                               ("GET", "/api/download/speed", None)):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(f"{editor.base}{path}", data=data, method=method,
+                                     headers={"Content-Type": "application/json", "X-VB-Token": "wrong"})
+        with pytest.raises(urllib.error.HTTPError) as err:
+            urllib.request.urlopen(req, timeout=10)
+        assert err.value.code == 403, path
+        assert json.loads(err.value.read())["error"] == "wrong access token", path
+    assert _bundle_bytes(editor) == before
