@@ -31,6 +31,14 @@ ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--d
         "--disable-sync", "--no-first-run"]
 
 
+def screen(page, grid, p):
+    """Where map point ``p`` is on screen: the image element's box and the grid's cell frame."""
+    box = page.eval_on_selector("#img-overview", "e => { const r = e.getBoundingClientRect(); "
+                                "return [r.left, r.top, r.width, r.height]; }")
+    u, v = grid.grid_from_world(np.array([p]))[0]
+    return box[0] + u * box[2] / grid.width, box[1] + (grid.height - v) * box[3] / grid.height
+
+
 def editor(browser, tmp: Path) -> None:
     ws = Workspace.open(WILLOW, tmp / "willow_taught.yaml", autosave=True)
     ws.add(Border.with_side([(14.0, 20.0), (20.0, 20.0), (20.0, 24.5), (14.0, 24.5)], KeepOffSide.INSIDE,
@@ -46,19 +54,13 @@ def editor(browser, tmp: Path) -> None:
     page.wait_for_function("vb.ready && vb.detail && vb.connected")
     grid = ws.prior
 
-    def screen(p):
-        box = page.eval_on_selector("#img-overview", "e => { const r = e.getBoundingClientRect(); "
-                                    "return [r.left, r.top, r.width, r.height]; }")
-        u, v = grid.grid_from_world(np.array([p]))[0]
-        return box[0] + u * box[2] / grid.width, box[1] + (grid.height - v) * box[3] / grid.height
-
     page.click("#btn-draw")
-    page.mouse.click(*screen((22.0, 30.0)))
-    page.mouse.click(*screen((27.0, 29.0)))
-    page.mouse.click(*screen((28.0, 35.0)))
-    page.mouse.move(*screen((23.0, 36.0)))
+    page.mouse.click(*screen(page, grid, (22.0, 30.0)))
+    page.mouse.click(*screen(page, grid, (27.0, 29.0)))
+    page.mouse.click(*screen(page, grid, (28.0, 35.0)))
+    page.mouse.move(*screen(page, grid, (23.0, 36.0)))
     page.hover("#borders tbody tr[data-id=b1] td:first-child")
-    page.mouse.move(*screen((23.0, 36.0)))
+    page.mouse.move(*screen(page, grid, (23.0, 36.0)))
     page.evaluate("setHover('b2')")
     time.sleep(0.3)
     page.screenshot(path=str(HERE / "editor.png"))
@@ -92,18 +94,12 @@ def kinds(browser, tmp: Path) -> None:
     page.wait_for_function("vb.ready && vb.detail && vb.connected && vb.borders.length === 4")
     page.wait_for_selector("#layer-regions image.region")
 
-    def screen(p):
-        box = page.eval_on_selector("#img-overview", "e => { const r = e.getBoundingClientRect(); "
-                                    "return [r.left, r.top, r.width, r.height]; }")
-        u, v = grid.grid_from_world(np.array([p]))[0]
-        return box[0] + u * box[2] / grid.width, box[1] + (grid.height - v) * box[3] / grid.height
-
     page.check("input[name=kind][value=split]")
     page.click("#btn-draw")
-    page.mouse.click(*screen((1.9, 3.0)))
-    page.mouse.click(*screen((2.6, 2.5)))
+    page.mouse.click(*screen(page, grid, (1.9, 3.0)))
+    page.mouse.click(*screen(page, grid, (2.6, 2.5)))
     page.keyboard.press("Enter")
-    page.mouse.click(*screen((2.6, 3.2)))
+    page.mouse.click(*screen(page, grid, (2.6, 3.2)))
     page.wait_for_selector("#confirm:not([hidden])")
     page.evaluate("setHover('b2')")
     time.sleep(0.3)

@@ -29,21 +29,11 @@ from virtual_borders.web.server import serve_service
 from .conftest import Editor
 from .test_kinds_page import at
 from .test_page import _check_bundle
+from .test_security import _get
 
 
 def _call(ed: Editor, method: str, path: str, body: Any = None) -> tuple[int, Any]:
-    data = None if body is None else json.dumps(body).encode()
-    req = urllib.request.Request(f"{ed.base}{path}", data=data, method=method,
-                                 headers={"Content-Type": "application/json", "X-VB-Token": ed.token})
-    try:
-        with urllib.request.urlopen(req, timeout=20) as res:
-            raw, status = res.read(), res.status
-    except urllib.error.HTTPError as exc:
-        raw, status = exc.read(), exc.code
-    try:
-        return status, json.loads(raw)
-    except ValueError:
-        return status, raw
+    return _get(f"{ed.base}{path}", {"X-VB-Token": ed.token}, method, body)
 
 
 def _bundle_bytes(ed: Editor) -> dict[str, bytes]:
