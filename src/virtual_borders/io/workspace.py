@@ -662,12 +662,12 @@ class Workspace:
         posterior = reg.posterior(self.prior)
         files += self.encode_output("posterior", paths, posterior)
         files += self.encode_output("keepout", paths)
-        zones = any(isinstance(b, Zone) and b.enabled for b in reg.borders)
-        if zones:
+        has_zones = any(isinstance(b, Zone) and b.enabled for b in reg.borders)
+        if has_zones:
             # Refused here (mixed % and m/s, a limit below the mask's step) before anything is written.
             files += self.encode_output("speed", paths)
         folder = paths.registry.resolve().parent
-        outputs = {role: os.path.relpath(p.resolve(), folder) for role, p in paths.outputs(bool(zones)).items()}
+        outputs = {role: os.path.relpath(p.resolve(), folder) for role, p in paths.outputs(has_zones).items()}
         checksums = {os.path.relpath(Path(f).resolve(), folder): hashlib.sha256(d).hexdigest() for f, d in files}
         saved = dataclasses.replace(
             reg,
