@@ -301,9 +301,10 @@ def split_region(
     if not (0 <= sx < grid.width and 0 <= sy < grid.height):
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) is off the map")
     line_rows, line_cols = _supercover(grid, uv)
-    line = np.zeros(grid.shape, dtype=bool)
-    line[line_rows, line_cols] = True
-    if line[sy, sx]:
+    # The line's cells as sorted flat keys, not a map-sized mask: the fill only needs them
+    # within its window and the leak test at a few probe points.
+    line = np.unique(line_rows * grid.width + line_cols)
+    if _holds(line, np.array([sy * grid.width + sx]))[0]:
         raise BorderError(f"split: seed ({s[0, 0]:g}, {s[0, 1]:g}) lies on the line; put it clearly on one side")
     if not 0 <= threshold <= 127:
         raise BorderError(f"split: obstacle threshold must be in 0..127, got {threshold}")
@@ -349,19 +350,13 @@ def component_of(free: BoolArray, row: int, col: int, connectivity: int = 4) -> 
     Labelled on runs, not cells: each row's maximal runs of free cells are the nodes, runs of
     adjacent rows that overlap (share a column, or touch diagonally for 8) are the edges, and
     ``scipy.sparse.csgraph.connected_components`` labels that graph. A map row holds a few runs
-    where it holds thousands of cells, so this costs one vectorised pass to find the runs plus a
-    graph of runs, well under ``scipy.ndimage.label`` of the cells, and the component is written
-    back by one np.repeat."""
+    where it holds thousands of cells, so this costs a few vectorised passes over the cells (see
+    ``_row_runs``) plus a graph of runs, well under ``scipy.ndimage.label`` of the cells, and the
+    component is written back by one np.repeat."""
     h, w = free.shape
     if not free[row, col]:
         return np.zeros((h, w), dtype=bool)
-    padded = np.zeros((h, w + 2), dtype=np.int8)
-    padded[:, 1:-1] = free
-    steps = np.diff(padded, axis=1)  # +1 where a run starts, -1 just after it ends
-    flat = np.flatnonzero(steps)
-    rows, cols = np.divmod(flat, w + 1)
-    starts = steps.reshape(-1)[flat] == 1
-    run_row, run_start, run_end = rows[starts], cols[starts], cols[~starts]  # [start, end)
+    run_row, run_start, run_end = _row_runs(free)
     n = len(run_row)
     # Runs i of row r - 1 meeting run j of row r: start_i < end_j + g and end_i + g > start_j,
     # g = 0 (share a column) or 1 (also touch at a corner). Keys sort runs by (row, column).
@@ -387,7 +382,61 @@ def component_of(free: BoolArray, row: int, col: int, connectivity: int = 4) -> 
     return np.repeat(values, bounds[1:] - bounds[:-1]).reshape(h, w).view(np.bool_)
 
 
-def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: BoolArray) -> bool:
+def _row_runs(free: BoolArray) -> tuple[IntArray, IntArray, IntArray]:
+    """(row, start, end) of every maximal run [start, end) of True cells along the rows of
+    ``free``, sorted by row then start.
+
+    The rows are taken as one flat sequence: a run starts or ends between flat cells k - 1 and
+    k where they differ, found by one contiguous comparison (SIMD speed; a per-row padded image
+    is a strided, much slower one). Between rows that comparison mixes the end of one row with
+    the start of the next, so those positions are cleared and both events are added from the
+    first and last columns. Scanning the change image byte by byte (np.flatnonzero) is the
+    slow part on a large map, so it is screened by words first (``_nonzero_bytes``). Each row
+    starts outside a run and every run ends, so in (row, column) order the events alternate
+    start, end, start, ..."""
+    h, w = free.shape
+    f = np.ascontiguousarray(free).reshape(-1)
+    size = h * w
+    words = np.zeros(-(-size // 8), dtype=np.uint64)
+    change = words.view(np.bool_)
+    np.not_equal(f[1:], f[:-1], out=change[1:size])
+    change[0:size:w] = False
+    flat = _nonzero_bytes(words)
+    rows, cols = np.divmod(flat, w)
+    stride = w + 1
+    first = np.flatnonzero(free[:, 0]) * stride
+    last = np.flatnonzero(free[:, w - 1]) * stride + w
+    events = np.concatenate([rows * stride + cols, first, last])
+    events.sort()
+    rows, cols = np.divmod(events, stride)
+    return rows[0::2], cols[0::2], cols[1::2]
+
+
+def _nonzero_bytes(words: NDArray[np.uint64]) -> IntArray:
+    """Sorted flat indices of the non-zero bytes of ``words``, for a sparse image: np.flatnonzero
+    visits every byte, so the words are screened first, eight at a time (one comparison and a
+    scan of an eighth of the size), and only the non-zero ones are looked at byte by byte."""
+    nonzero = words != 0
+    pad = (-len(nonzero)) % 8
+    if pad:
+        nonzero = np.concatenate([nonzero, np.zeros(pad, dtype=bool)])
+    groups = np.flatnonzero(nonzero.view(np.uint64))
+    sub = np.flatnonzero(nonzero.reshape(-1, 8)[groups])
+    hot = groups[sub >> 3] * 8 + (sub & 7)
+    sub = np.flatnonzero(words.view(np.uint8).reshape(-1, 8)[hot])
+    return hot[sub >> 3] * 8 + (sub & 7)
+
+
+def _holds(sorted_keys: IntArray, keys: IntArray) -> BoolArray:
+    """Whether each of ``keys`` is in ``sorted_keys`` (sorted, distinct)."""
+    at = np.searchsorted(sorted_keys, keys)
+    found = np.zeros(len(keys), dtype=bool)
+    ok = at < len(sorted_keys)
+    found[ok] = sorted_keys[at[ok]] == keys[ok]
+    return found
+
+
+def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, line: IntArray) -> bool:
     """Whether the region holds the cells on both sides of the line at one place along it.
 
     Sample points run along every segment, one per cell, keeping 2 cells away from the ends of
@@ -414,7 +463,7 @@ def _reaches_both_sides(grid: OccupancyGrid, uv: FloatArray, region: BoolArray, 
         q = np.floor(pts + sign * 1.5 * normal).astype(np.int64)
         on = (q[:, 0] >= 0) & (q[:, 0] < grid.width) & (q[:, 1] >= 0) & (q[:, 1] < grid.height)
         qx, qy = np.where(on, q[:, 0], 0), np.where(on, q[:, 1], 0)
-        hits.append(on & ~line[qy, qx] & region[qy, qx])
+        hits.append(on & ~_holds(line, qy * grid.width + qx) & region[qy, qx])
     return bool((hits[0] & hits[1]).any())
 
 
