@@ -142,60 +142,98 @@ def _crossings(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, IntArra
 def _crossings_full(uv: FloatArray, grid: OccupancyGrid) -> tuple[Window, IntArray, IntArray, FloatArray, IntArray]:
     """``_crossings`` from cell-frame vertices, plus every crossing's height and (absolute)
     column before the window's rows are applied."""
+    cp = _column_pass(_Edges.of(uv), grid)
+    return cp.window, cp.rows, cp.cols, cp.vcross, cp.abs_cols
+
+
+@dataclass(frozen=True)
+class _Edges:
+    """A polygon's closed edges in the cell frame, edge i running from b = vertex i - 1 to
+    a = vertex i (as in the reference), with each vertex's first centre column and row at or
+    right of / above it: cu = ceil(u - 0.5), cv = ceil(v - 0.5). An edge crosses the centre
+    lines of the columns [min(cu_a, cu_b), max(cu_a, cu_b)) and of the rows likewise (ceil is
+    monotone), so integer work on these finds every crossing without a float test per edge."""
+
+    au: FloatArray
+    av: FloatArray
+    bu: FloatArray
+    bv: FloatArray
+    cu: FloatArray
+    cv: FloatArray
+
+    @staticmethod
+    def of(uv: FloatArray) -> _Edges:
+        au = np.ascontiguousarray(uv[:, 0])
+        av = np.ascontiguousarray(uv[:, 1])
+        cu = np.ceil(au - 0.5)
+        cv = np.ceil(av - 0.5)
+        return _Edges(au, av, np.roll(au, 1), np.roll(av, 1), cu, cv)
+
+
+@dataclass(frozen=True)
+class _ColumnPass:
+    """The crossings of the edges with the column centre lines (the reference's rule)."""
+
+    window: Window
+    rows: IntArray  # window-relative row of each crossing in the window (moved up to row 0)
+    cols: IntArray  # window-relative column of those crossings
+    vcross: FloatArray  # every crossing's height
+    abs_cols: IntArray  # every crossing's absolute column
+    rows_f: FloatArray  # every crossing's first row above it, ceil(vcross - 0.5)
+
+
+def _spans(lo: FloatArray, hi: FloatArray, floor: int, ceiling: int) -> tuple[IntArray, IntArray]:
+    """For the integer ranges [lo[k], hi[k]) (as floats) clipped to [floor, ceiling): (k, value)
+    for every value, k ascending. Many-vertex polygons have most edges within one cell, so the
+    ranges are mostly empty or of one value and the expansion is skipped for those."""
+    if lo.size and (float(lo.min()) < floor or float(hi.max()) > ceiling):
+        lo = np.maximum(lo, floor)
+        hi = np.minimum(hi, ceiling)
+    counts = hi - lo
+    k = np.flatnonzero(counts > 0)
+    counts = counts[k].astype(np.int64)
+    first = lo[k].astype(np.int64)
+    total = int(counts.sum())
+    if total == len(k):
+        return k, first
+    ends = np.cumsum(counts)
+    rep = np.repeat(np.arange(len(k)), counts)
+    values = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - first, counts)
+    return k[rep], values
+
+
+_NONE = np.zeros(0, dtype=np.int64)
+_NOWHERE = np.zeros(0, dtype=np.float64)
+
+
+def _column_pass(e: _Edges, grid: OccupancyGrid) -> _ColumnPass:
     # Vertices are used as given: a repeated vertex makes a zero-length edge, which crosses no
     # column, so it changes nothing here nor in the per-point test; removing it first would make
     # a degenerate (two-point) polygon differ from that test where float rounding lets its two
     # opposite edges cross a column at slightly different heights.
-    nothing = np.zeros(0, dtype=np.int64)
-    nowhere = np.zeros(0, dtype=np.float64)
-    if len(uv) < 2:
-        return Window(0, 0, 0, 0), nothing, nothing, nowhere, nothing
-    au = np.ascontiguousarray(uv[:, 0])
-    av = np.ascontiguousarray(uv[:, 1])
+    if len(e.au) < 2:
+        return _ColumnPass(Window(0, 0, 0, 0), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
     # A centre on the right boundary (u = max u) is outside: no edge has an end strictly right
     # of it, an exact test. So the columns are [min, max) in centres. The rows are not taken
     # from the vertices: crossing heights are rounded, and a crossing computed a hair beyond the
     # lowest or highest vertex (found by hypothesis: 1.75 * x / x != 1.75) decides a centre
     # just outside the bounding box. They are the rows between the lowest and the highest
     # crossing, below.
-    col0, col1 = cell_centre_bounds(float(au.min()), float(au.max()), grid.width)
-    row0, row1 = cell_centre_bounds(float(av.min()), float(av.max()), grid.height)
+    col0 = int(min(max(float(e.cu.min()), 0.0), grid.width))
+    col1 = max(int(min(float(e.cu.max()), grid.width)), col0)
+    row0 = int(min(max(float(e.cv.min()), 0.0), grid.height))
+    row1 = max(int(min(float(e.cv.max()), grid.height)), row0)
     if col1 <= col0:
-        return Window(row0, row1, col0, col1), nothing, nothing, nowhere, nothing
-    # Edge i runs from b = vertex i - 1 to a = vertex i, as in the reference.
-    bu = np.empty_like(au)
-    bu[0], bu[1:] = au[-1], au[:-1]
-    bv = np.empty_like(av)
-    bv[0], bv[1:] = av[-1], av[:-1]
-    # Columns whose centre line the edge crosses: (au > c) != (bu > c)  <=>  min <= c < max,
-    # i.e. the columns ceil(min - 0.5) .. ceil(max - 0.5) - 1, clipped to the window.
-    c_start = np.ceil(np.minimum(au, bu) - 0.5)
-    c_end = np.ceil(np.maximum(au, bu) - 0.5)
-    np.maximum(c_start, col0, out=c_start)
-    np.minimum(c_end, col1, out=c_end)
-    counts = (c_end - c_start).astype(np.int64)
-    crossing = np.flatnonzero(counts > 0)
-    if len(crossing) == 0:
-        return Window(row0, row0, col0, col1), nothing, nothing, nowhere, nothing
-    counts = counts[crossing]
-    first_col = c_start[crossing].astype(np.int64)
-    total = int(counts.sum())
-    if total == len(crossing):
-        # Every crossing edge spans one column (typical of many-vertex polygons): no expansion.
-        edge, cols = crossing, first_col
-    else:
-        # One entry per (edge, column): edge k repeated counts[k] times, columns counting up from
-        # its first column.
-        ends = np.cumsum(counts)
-        k = np.repeat(np.arange(len(crossing)), counts)
-        edge = crossing[k]
-        cols = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - first_col, counts)
+        return _ColumnPass(Window(row0, row1, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
+    cub = np.roll(e.cu, 1)
+    edge, cols = _spans(np.minimum(e.cu, cub), np.maximum(e.cu, cub), col0, col1)
+    if len(edge) == 0:
+        return _ColumnPass(Window(row0, row0, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
     # The same expression, term for term, as the per-point reference (PNPOLY with axes swapped),
     # so that centres lying exactly on an edge are decided identically: (bv - av) and (bu - au)
     # are the same IEEE operations whether done per edge or per crossing.
-    dv = (bv - av)[edge]
-    du = (bu - au)[edge]
-    vcross = dv * (cols + 0.5 - au[edge]) / du + av[edge]
+    au, av = e.au[edge], e.av[edge]
+    vcross = (e.bv[edge] - av) * (cols + 0.5 - au) / (e.bu[edge] - au) + av
     # A centre v = iy + 0.5 is above the crossing iff iy >= ceil(vcross - 0.5); such a crossing
     # flips the parity of every centre from that row upwards.
     rows_f = np.ceil(vcross - 0.5)
@@ -204,10 +242,10 @@ def _crossings_full(uv: FloatArray, grid: OccupancyGrid) -> tuple[Window, IntArr
     row0 = int(min(max(float(rows_f.min()), 0.0), grid.height))
     row1 = int(max(min(float(rows_f.max()), grid.height), row0))
     window = Window(row0, row1, col0, col1)
-    rows_f -= row0
-    np.maximum(rows_f, 0.0, out=rows_f)
-    keep = rows_f < row1 - row0
-    return window, rows_f[keep].astype(np.int64), cols[keep] - col0, vcross, cols
+    rel = rows_f - row0
+    np.maximum(rel, 0.0, out=rel)
+    keep = rel < row1 - row0
+    return _ColumnPass(window, rel[keep].astype(np.int64), cols[keep] - col0, vcross, cols, rows_f)
 
 
 def _odd_multiplicity(sorted_keys: IntArray) -> IntArray:
@@ -289,16 +327,41 @@ def _fill(out: NDArray[np.uint8], window: Window, rows: IntArray, cols: IntArray
             buf[flat[lo:hi]] ^= flip
 
 
+_WORD = np.dtype("<u8")
+_ONES = np.uint64(0x0101010101010101)
+
+
 def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
-    """A flat array of ``size`` cells from sorted run boundaries (where the state flips along the
-    flat order) and exact corrections (cells, states). np.repeat writes the runs at memset speed."""
+    """A flat array of ``size`` cells from sorted, distinct run boundaries (where the state flips
+    along the flat order, ``off`` first) and exact corrections (cells, states).
+
+    The runs are written eight cells at a time: np.repeat of 8-byte words runs at memory speed,
+    where repeating single bytes costs a loop step per cell. A word holding no boundary takes
+    the state after the last boundary before it; each word holding one or more boundaries (a
+    few per row of the mask) is then set byte by byte from the parity of the boundaries before
+    it and a mask per boundary (its byte and those after it flip), combined by XOR."""
     bounds, fix_cells, fix_states = flat
+    n_words = -(-size // 8)
     edges = np.empty(len(bounds) + 2, dtype=np.int64)
-    edges[0], edges[-1] = 0, size
-    edges[1:-1] = bounds
-    values = np.empty(len(bounds) + 1, dtype=np.uint8)
-    values[0::2], values[1::2] = off, on
-    out = np.repeat(values, edges[1:] - edges[:-1])
+    edges[0], edges[-1] = 0, n_words
+    np.right_shift(bounds + 7, 3, out=edges[1:-1])
+    values = np.empty(len(bounds) + 1, dtype=_WORD)
+    off_word = np.uint64(int(off) * 0x0101010101010101)
+    flip = np.uint64(int(off ^ on))
+    values[0::2], values[1::2] = off_word, off_word ^ (_ONES * flip)
+    words = np.repeat(values, edges[1:] - edges[:-1])
+    split = np.flatnonzero(bounds & 7)
+    if len(split):
+        b = bounds[split]
+        word = b >> 3
+        # Boundaries are sorted, so those of one word are consecutive; the first of them has
+        # index split[first] in ``bounds``, which is the number of boundaries before the word.
+        first = np.flatnonzero(np.concatenate([[True], word[1:] != word[:-1]]))
+        masks = _ONES << (np.uint64(8) * (b & 7).astype(np.uint64))
+        state = np.bitwise_xor.reduceat(masks, first)
+        state ^= (split[first] & 1).astype(np.uint64) * _ONES
+        words[word[first]] = off_word ^ (state * flip)
+    out = words.view(np.uint8)[:size]
     if len(fix_cells):
         out[fix_cells] = np.where(fix_states, on, off)
     return out
@@ -326,62 +389,56 @@ def _polygon_runs(
     the column's crossings at or below the cell, from ``_crossings``); every other cell is
     already right. For generic polygons there are no such cells and the column crossings are
     computed only for the edges' tie check."""
-    uv = grid.grid_from_world(polygon)
-    nothing = np.zeros(0, dtype=np.int64)
-    empty = (nothing, nothing, np.zeros(0, dtype=bool))
-    window, rows_c, cols_c, vcross, ccols = _crossings_full(uv, grid)
+    e = _Edges.of(grid.grid_from_world(polygon))
+    cp = _column_pass(e, grid)
+    window = cp.window
+    empty = (_NONE, _NONE, np.zeros(0, dtype=bool))
     if window.empty:
         return window, empty
     bh, bw = _height(window), _width(window)
     stride = grid.width if full else bw
     base = window.row0 * stride + window.col0 if full else 0
-    au, av = uv[:, 0], uv[:, 1]
-    bu = np.empty_like(au)
-    bu[0], bu[1:] = au[-1], au[:-1]
-    bv = np.empty_like(av)
-    bv[0], bv[1:] = av[-1], av[:-1]
-    # Rows whose centre line the edge straddles: min <= vc < max.
-    r_start = np.maximum(np.ceil(np.minimum(av, bv) - 0.5), window.row0)
-    r_end = np.minimum(np.ceil(np.maximum(av, bv) - 0.5), window.row1)
-    counts = (r_end - r_start).astype(np.int64)
-    crossing = np.flatnonzero(counts > 0)
-    counts = counts[crossing]
-    total = int(counts.sum())
-    ends = np.cumsum(counts)
-    k = np.repeat(np.arange(len(crossing)), counts)
-    edge = crossing[k]
-    rows = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - r_start[crossing].astype(np.int64), counts)
-    vc = rows + 0.5
-    ucross = (bu - au)[edge] * (vc - av[edge]) / (bv - av)[edge] + au[edge]
-    t = np.clip(np.ceil(ucross - 0.5), window.col0, window.col1).astype(np.int64)
-    keys = np.sort((rows - window.row0) * stride + (t - window.col0) + base)
-    bounds = _odd_multiplicity(keys)
+    # Rows whose centre line the edge straddles, within the window.
+    cvb = np.roll(e.cv, 1)
+    edge, rows = _spans(np.minimum(e.cv, cvb), np.maximum(e.cv, cvb), window.row0, window.row1)
+    au, av = e.au[edge], e.av[edge]
+    xs = (e.bu[edge] - au) * (rows + 0.5 - av) / (e.bv[edge] - av) + au - 0.5
+    t = np.ceil(xs)
+    keys = np.clip(t, window.col0, window.col1).astype(np.int64)
+    keys += (rows - window.row0) * stride + (base - window.col0)
+    keys.sort()
+    if len(keys) > 1 and bool((keys[1:] == keys[:-1]).any()):
+        keys = _odd_multiplicity(keys)
 
-    # Cells where a tie is possible.
-    scale = 1.0 + max(float(np.abs(uv).max()) if len(uv) else 0.0, float(grid.width), float(grid.height))
+    # Cells where a tie is possible: a crossing within tol of a centre (t - x is in [0, 1), and
+    # the centre is t or t - 1), or a vertex within tol of one in both directions.
+    scale = 1.0 + max(float(np.abs(e.au).max()), float(np.abs(e.av).max()), float(grid.width), float(grid.height))
     tol = 1e-9 * scale
     cand_r: list[IntArray] = []
     cand_c: list[IntArray] = []
-    cell = np.rint(ucross - 0.5)
-    near = np.abs(ucross - 0.5 - cell) <= tol
+    d = t - xs
+    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
     cand_r.append(rows[near])
-    cand_c.append(cell[near].astype(np.int64))
-    cell = np.rint(vcross - 0.5)
-    near = np.abs(vcross - 0.5 - cell) <= tol
-    cand_r.append(cell[near].astype(np.int64))
-    cand_c.append(ccols[near])
-    cu, cv = np.rint(au - 0.5), np.rint(av - 0.5)
-    near = (np.abs(au - 0.5 - cu) <= tol) & (np.abs(av - 0.5 - cv) <= tol)
-    cand_r.append(cv[near].astype(np.int64))
-    cand_c.append(cu[near].astype(np.int64))
+    cand_c.append((t[near] - (d[near] > 0.5)).astype(np.int64))
+    d = cp.rows_f - (cp.vcross - 0.5)
+    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
+    cand_r.append((cp.rows_f[near] - (d[near] > 0.5)).astype(np.int64))
+    cand_c.append(cp.abs_cols[near])
+    d = e.cu - (e.au - 0.5)
+    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
+    dv = e.cv[near] - (e.av[near] - 0.5)
+    both = np.abs(dv - 0.5) >= 0.5 - tol
+    near = near[both]
+    cand_r.append((e.cv[near] - (dv[both] > 0.5)).astype(np.int64))
+    cand_c.append((e.cu[near] - (d[near] > 0.5)).astype(np.int64))
     cr, cc = np.concatenate(cand_r), np.concatenate(cand_c)
     ok = (cr >= window.row0) & (cr < window.row1) & (cc >= window.col0) & (cc < window.col1)
     cr, cc = cr[ok] - window.row0, cc[ok] - window.col0
     if len(cr) == 0:
-        return window, (bounds, nothing, np.zeros(0, dtype=bool))
+        return window, (keys, _NONE, np.zeros(0, dtype=bool))
     # The column rule at those cells: parity of the column's crossings at or below the cell.
-    col_keys = np.sort(cols_c * (bh + 1) + rows_c)
+    col_keys = np.sort(cp.cols * (bh + 1) + cp.rows)
     below = np.searchsorted(col_keys, cc * (bh + 1) + cr, side="right") - np.searchsorted(
         col_keys, cc * (bh + 1), side="left"
     )
-    return window, (bounds, cr * stride + cc + base, (below & 1) == 1)
+    return window, (keys, cr * stride + cc + base, (below & 1) == 1)
