@@ -149,15 +149,15 @@ def _crossings_full(uv: FloatArray, grid: OccupancyGrid) -> tuple[Window, IntArr
 @dataclass(frozen=True)
 class _Edges:
     """A polygon's closed edges in the cell frame, edge i running from b = vertex i - 1 to
-    a = vertex i (as in the reference), with each vertex's first centre column and row at or
-    right of / above it: cu = ceil(u - 0.5), cv = ceil(v - 0.5). An edge crosses the centre
-    lines of the columns [min(cu_a, cu_b), max(cu_a, cu_b)) and of the rows likewise (ceil is
-    monotone), so integer work on these finds every crossing without a float test per edge."""
+    a = vertex i (as in the reference; index -1 is the last vertex, so b is a gather, not a
+    copy), with each vertex's first centre column and row at or right of / above it:
+    cu = ceil(u - 0.5), cv = ceil(v - 0.5). An edge crosses the centre lines of the columns
+    [min(cu_a, cu_b), max(cu_a, cu_b)) and of the rows likewise (ceil is monotone), so integer
+    work on these finds every crossing without a float test per edge, and the many edges of a
+    many-vertex polygon that stay within one cell cost one comparison each."""
 
     au: FloatArray
     av: FloatArray
-    bu: FloatArray
-    bv: FloatArray
     cu: FloatArray
     cv: FloatArray
 
@@ -165,9 +165,7 @@ class _Edges:
     def of(uv: FloatArray) -> _Edges:
         au = np.ascontiguousarray(uv[:, 0])
         av = np.ascontiguousarray(uv[:, 1])
-        cu = np.ceil(au - 0.5)
-        cv = np.ceil(av - 0.5)
-        return _Edges(au, av, np.roll(au, 1), np.roll(av, 1), cu, cv)
+        return _Edges(au, av, np.ceil(au - 0.5), np.ceil(av - 0.5))
 
 
 @dataclass(frozen=True)
@@ -180,26 +178,42 @@ class _ColumnPass:
     vcross: FloatArray  # every crossing's height
     abs_cols: IntArray  # every crossing's absolute column
     rows_f: FloatArray  # every crossing's first row above it, ceil(vcross - 0.5)
+    extent: tuple[float, float, float, float]  # min and max of cu, then of cv
 
 
-def _spans(lo: FloatArray, hi: FloatArray, floor: int, ceiling: int) -> tuple[IntArray, IntArray]:
-    """For the integer ranges [lo[k], hi[k]) (as floats) clipped to [floor, ceiling): (k, value)
-    for every value, k ascending. Many-vertex polygons have most edges within one cell, so the
-    ranges are mostly empty or of one value and the expansion is skipped for those."""
-    if lo.size and (float(lo.min()) < floor or float(hi.max()) > ceiling):
-        lo = np.maximum(lo, floor)
-        hi = np.minimum(hi, ceiling)
-    counts = hi - lo
-    k = np.flatnonzero(counts > 0)
-    counts = counts[k].astype(np.int64)
-    first = lo[k].astype(np.int64)
+def _spans(c: FloatArray, floor: int, ceiling: int) -> tuple[IntArray, IntArray, tuple[float, float] | None]:
+    """For every edge i and every integer value in [min(c[i - 1], c[i]), max(...)) clipped to
+    [floor, ceiling): (i, value), i ascending; and the least and greatest of ``c`` (None if all
+    are equal). ``c`` holds the vertices' cu or cv (floats).
+
+    The extremes come from the edges where ``c`` changes: walking the closed polygon from a
+    vertex with the least value, the first change is on an edge ending there. So the work over
+    all edges is one comparison, and the rest runs on the (few) edges that cross a line."""
+    n = len(c)
+    changed = np.empty(n, dtype=bool)
+    changed[0] = c[0] != c[-1]
+    np.not_equal(c[1:], c[:-1], out=changed[1:])
+    k = np.flatnonzero(changed)
+    if len(k) == 0:
+        return _NONE, _NONE, None
+    ca, cb = c[k], c[k - 1]
+    lo, hi = np.minimum(ca, cb), np.maximum(ca, cb)
+    extent = (float(lo.min()), float(hi.max()))
+    if extent[0] < floor or extent[1] > ceiling:
+        np.maximum(lo, floor, out=lo)
+        np.minimum(hi, ceiling, out=hi)
+        some = hi > lo
+        k, lo, hi = k[some], lo[some], hi[some]
+    counts = (hi - lo).astype(np.int64)
+    first = lo.astype(np.int64)
     total = int(counts.sum())
     if total == len(k):
-        return k, first
+        # Every crossing edge spans one value (typical of many-vertex polygons): no expansion.
+        return k, first, extent
     ends = np.cumsum(counts)
     rep = np.repeat(np.arange(len(k)), counts)
     values = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - first, counts)
-    return k[rep], values
+    return k[rep], values, extent
 
 
 _NONE = np.zeros(0, dtype=np.int64)
@@ -212,28 +226,28 @@ def _column_pass(e: _Edges, grid: OccupancyGrid) -> _ColumnPass:
     # a degenerate (two-point) polygon differ from that test where float rounding lets its two
     # opposite edges cross a column at slightly different heights.
     if len(e.au) < 2:
-        return _ColumnPass(Window(0, 0, 0, 0), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
+        return _ColumnPass(Window(0, 0, 0, 0), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE, (0.0, 0.0, 0.0, 0.0))
     # A centre on the right boundary (u = max u) is outside: no edge has an end strictly right
     # of it, an exact test. So the columns are [min, max) in centres. The rows are not taken
     # from the vertices: crossing heights are rounded, and a crossing computed a hair beyond the
     # lowest or highest vertex (found by hypothesis: 1.75 * x / x != 1.75) decides a centre
     # just outside the bounding box. They are the rows between the lowest and the highest
     # crossing, below.
-    col0 = int(min(max(float(e.cu.min()), 0.0), grid.width))
-    col1 = max(int(min(float(e.cu.max()), grid.width)), col0)
-    row0 = int(min(max(float(e.cv.min()), 0.0), grid.height))
-    row1 = max(int(min(float(e.cv.max()), grid.height)), row0)
+    extent = (float(e.cu.min()), float(e.cu.max()), float(e.cv.min()), float(e.cv.max()))
+    col0 = int(min(max(extent[0], 0.0), grid.width))
+    col1 = max(int(min(extent[1], grid.width)), col0)
+    row0 = int(min(max(extent[2], 0.0), grid.height))
+    row1 = max(int(min(extent[3], grid.height)), row0)
     if col1 <= col0:
-        return _ColumnPass(Window(row0, row1, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
-    cub = np.roll(e.cu, 1)
-    edge, cols = _spans(np.minimum(e.cu, cub), np.maximum(e.cu, cub), col0, col1)
+        return _ColumnPass(Window(row0, row1, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE, extent)
+    edge, cols, _ = _spans(e.cu, col0, col1)
     if len(edge) == 0:
-        return _ColumnPass(Window(row0, row0, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE)
+        return _ColumnPass(Window(row0, row0, col0, col1), _NONE, _NONE, _NOWHERE, _NONE, _NOWHERE, extent)
     # The same expression, term for term, as the per-point reference (PNPOLY with axes swapped),
     # so that centres lying exactly on an edge are decided identically: (bv - av) and (bu - au)
     # are the same IEEE operations whether done per edge or per crossing.
     au, av = e.au[edge], e.av[edge]
-    vcross = (e.bv[edge] - av) * (cols + 0.5 - au) / (e.bu[edge] - au) + av
+    vcross = (e.av[edge - 1] - av) * (cols + 0.5 - au) / (e.au[edge - 1] - au) + av
     # A centre v = iy + 0.5 is above the crossing iff iy >= ceil(vcross - 0.5); such a crossing
     # flips the parity of every centre from that row upwards.
     rows_f = np.ceil(vcross - 0.5)
@@ -245,7 +259,7 @@ def _column_pass(e: _Edges, grid: OccupancyGrid) -> _ColumnPass:
     rel = rows_f - row0
     np.maximum(rel, 0.0, out=rel)
     keep = rel < row1 - row0
-    return _ColumnPass(window, rel[keep].astype(np.int64), cols[keep] - col0, vcross, cols, rows_f)
+    return _ColumnPass(window, rel[keep].astype(np.int64), cols[keep] - col0, vcross, cols, rows_f, extent)
 
 
 def _odd_multiplicity(sorted_keys: IntArray) -> IntArray:
@@ -386,58 +400,86 @@ def _polygon_runs(
     one crosses p's column line within ~3 eta of p, or one of the edge's ends lies within ~3 eta
     of p. So the cells where a row crossing, a column crossing or a vertex falls within ``tol``
     (far above 3 eta) of a cell centre are re-decided by the column rule itself (the parity of
-    the column's crossings at or below the cell, from ``_crossings``); every other cell is
-    already right. For generic polygons there are no such cells and the column crossings are
-    computed only for the edges' tie check."""
-    e = _Edges.of(grid.grid_from_world(polygon))
-    cp = _column_pass(e, grid)
-    window = cp.window
+    the column's crossings at or below the cell); every other cell is already right.
+
+    This is the same computation as ``_column_pass`` followed by the row crossings, written out
+    once with every step that only the rare ties need deferred to them: on a small window the
+    cost is the count of numpy calls, not the cells."""
+    uv = grid.grid_from_world(polygon)
     empty = (_NONE, _NONE, np.zeros(0, dtype=bool))
-    if window.empty:
+    if len(uv) < 2:
+        return Window(0, 0, 0, 0), empty
+    xu = uv[:, 0] - 0.5
+    xv = uv[:, 1] - 0.5
+    cu = np.ceil(xu)
+    cv = np.ceil(xv)
+    # Column crossings, by the reference's expression term for term (see _column_pass).
+    cedge, ccols, u_ext = _spans(cu, 0, grid.width)
+    umin, umax = u_ext if u_ext is not None else (float(cu[0]), float(cu[0]))
+    col0 = int(min(max(umin, 0.0), grid.width))
+    col1 = max(int(min(umax, grid.width)), col0)
+    if col1 <= col0 or len(cedge) == 0:
+        vmin, vmax = float(cv.min()), float(cv.max())
+        row0 = int(min(max(vmin, 0.0), grid.height))
+        if col1 <= col0:
+            return Window(row0, max(int(min(vmax, grid.height)), row0), col0, col1), empty
+        return Window(row0, row0, col0, col1), empty
+    au, av = uv[cedge, 0], uv[cedge, 1]
+    vcross = (uv[cedge - 1, 1] - av) * (ccols + 0.5 - au) / (uv[cedge - 1, 0] - au) + av
+    xc = vcross - 0.5
+    rows_f = np.ceil(xc)
+    row0 = int(min(max(float(rows_f.min()), 0.0), grid.height))
+    row1 = int(max(min(float(rows_f.max()), grid.height), row0))
+    window = Window(row0, row1, col0, col1)
+    if row1 <= row0:
         return window, empty
-    bh, bw = _height(window), _width(window)
+    bh, bw = row1 - row0, col1 - col0
     stride = grid.width if full else bw
-    base = window.row0 * stride + window.col0 if full else 0
-    # Rows whose centre line the edge straddles, within the window.
-    cvb = np.roll(e.cv, 1)
-    edge, rows = _spans(np.minimum(e.cv, cvb), np.maximum(e.cv, cvb), window.row0, window.row1)
-    au, av = e.au[edge], e.av[edge]
-    xs = (e.bu[edge] - au) * (rows + 0.5 - av) / (e.bv[edge] - av) + au - 0.5
+    base = row0 * stride + col0 if full else 0
+
+    # Row crossings: the runs.
+    edge, rows, v_ext = _spans(cv, row0, row1)
+    vmin, vmax = v_ext if v_ext is not None else (float(cv[0]), float(cv[0]))
+    au, av = uv[edge, 0], uv[edge, 1]
+    xs = (uv[edge - 1, 0] - au) * (rows + 0.5 - av) / (uv[edge - 1, 1] - av) + au - 0.5
     t = np.ceil(xs)
-    keys = np.clip(t, window.col0, window.col1).astype(np.int64)
-    keys += (rows - window.row0) * stride + (base - window.col0)
+    keys = np.clip(t, col0, col1).astype(np.int64)
+    keys += rows * stride + (base - row0 * stride - col0)
     keys.sort()
     if len(keys) > 1 and bool((keys[1:] == keys[:-1]).any()):
         keys = _odd_multiplicity(keys)
 
-    # Cells where a tie is possible: a crossing within tol of a centre (t - x is in [0, 1), and
-    # the centre is t or t - 1), or a vertex within tol of one in both directions.
-    scale = 1.0 + max(float(np.abs(e.au).max()), float(np.abs(e.av).max()), float(grid.width), float(grid.height))
+    # Possible ties: a crossing within tol of a centre (ceil(x) - x is in [0, 1); the centre is
+    # ceil(x) or ceil(x) - 1), or a vertex within tol of one in both directions.
+    scale = 2.0 + max(-umin, umax, -vmin, vmax, grid.width, grid.height)
     tol = 1e-9 * scale
-    cand_r: list[IntArray] = []
-    cand_c: list[IntArray] = []
-    d = t - xs
-    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
-    cand_r.append(rows[near])
-    cand_c.append((t[near] - (d[near] > 0.5)).astype(np.int64))
-    d = cp.rows_f - (cp.vcross - 0.5)
-    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
-    cand_r.append((cp.rows_f[near] - (d[near] > 0.5)).astype(np.int64))
-    cand_c.append(cp.abs_cols[near])
-    d = e.cu - (e.au - 0.5)
-    near = np.flatnonzero(np.abs(d - 0.5) >= 0.5 - tol)
-    dv = e.cv[near] - (e.av[near] - 0.5)
-    both = np.abs(dv - 0.5) >= 0.5 - tol
-    near = near[both]
-    cand_r.append((e.cv[near] - (dv[both] > 0.5)).astype(np.int64))
-    cand_c.append((e.cu[near] - (d[near] > 0.5)).astype(np.int64))
+    d_row = t - xs
+    near_row = np.abs(d_row - 0.5) >= 0.5 - tol
+    d_col = rows_f - xc
+    near_col = np.abs(d_col - 0.5) >= 0.5 - tol
+    d_u = cu - xu
+    near_u = np.abs(d_u - 0.5) >= 0.5 - tol
+    if not (near_row.any() or near_col.any() or near_u.any()):
+        return window, (keys, _NONE, np.zeros(0, dtype=bool))
+    k = np.flatnonzero(near_row)
+    cand_r = [rows[k], (rows_f[j := np.flatnonzero(near_col)] - (d_col[j] > 0.5)).astype(np.int64)]
+    cand_c = [(t[k] - (d_row[k] > 0.5)).astype(np.int64), ccols[j]]
+    k = np.flatnonzero(near_u)
+    d_v = cv[k] - xv[k]
+    both = np.abs(d_v - 0.5) >= 0.5 - tol
+    k = k[both]
+    cand_r.append((cv[k] - (d_v[both] > 0.5)).astype(np.int64))
+    cand_c.append((cu[k] - (d_u[k] > 0.5)).astype(np.int64))
     cr, cc = np.concatenate(cand_r), np.concatenate(cand_c)
-    ok = (cr >= window.row0) & (cr < window.row1) & (cc >= window.col0) & (cc < window.col1)
-    cr, cc = cr[ok] - window.row0, cc[ok] - window.col0
+    ok = (cr >= row0) & (cr < row1) & (cc >= col0) & (cc < col1)
+    cr, cc = cr[ok] - row0, cc[ok] - col0
     if len(cr) == 0:
         return window, (keys, _NONE, np.zeros(0, dtype=bool))
-    # The column rule at those cells: parity of the column's crossings at or below the cell.
-    col_keys = np.sort(cp.cols * (bh + 1) + cp.rows)
+    # The column rule at those cells: parity of the column's crossings at or below the cell
+    # (a crossing below the window flips the whole column, one above it nothing).
+    rel = np.maximum(rows_f - row0, 0.0)
+    keep = rel < bh
+    col_keys = np.sort((ccols[keep] - col0) * (bh + 1) + rel[keep].astype(np.int64))
     below = np.searchsorted(col_keys, cc * (bh + 1) + cr, side="right") - np.searchsorted(
         col_keys, cc * (bh + 1), side="left"
     )
