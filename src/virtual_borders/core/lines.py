@@ -104,6 +104,16 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
     va, vb = sav + tlo * sdv, sav + thi * sdv
     lo_v = np.minimum(va, vb) - radius - _SLACK
     hi_v = np.maximum(va, vb) + radius + _SLACK
+    # The centres within radius of the segment also lie within radius of its line: on the
+    # column's centre line that strip is v_line(uc) +- radius * |d| / |du|, tighter than the box
+    # above for slanted segments (not for near-vertical ones, where the box is kept).
+    slanted = ~vertical
+    if slanted.any():
+        su, sv = sdu[slanted], sdv[slanted]
+        mid = sav[slanted] + (uc[slanted] - sau[slanted]) * sv / su
+        half = (radius + _SLACK) * np.sqrt(su * su + sv * sv) / np.abs(su) + _SLACK
+        lo_v[slanted] = np.maximum(lo_v[slanted], mid - half)
+        hi_v[slanted] = np.minimum(hi_v[slanted], mid + half)
     r0 = np.maximum(np.ceil(lo_v - 0.5), 0.0)
     r1 = np.minimum(np.floor(hi_v - 0.5), grid.height - 1.0)
     pair, rows = _expand(r0, r1)
@@ -111,8 +121,8 @@ def _wall_candidates(grid: OccupancyGrid, a: FloatArray, b: FloatArray, radius: 
         return pair, pair
     k = seg[pair]
     cols = cols[pair]
-    pu, pv = cols + 0.5, rows + 0.5
-    keep = _within(pu, pv, au[k], av[k], du[k], dv[k], radius)
+    dd = du * du + dv * dv
+    keep = _within(cols + 0.5, rows + 0.5, au[k], av[k], du[k], dv[k], radius, dd[k])
     return rows[keep], cols[keep]
 
 
@@ -124,15 +134,31 @@ def _within(
     du: FloatArray,
     dv: FloatArray,
     radius: float,
+    dd: FloatArray | None = None,
 ) -> BoolArray:
-    """The exact test of ``wall_cells``'s docstring, elementwise (tests repeat it per cell)."""
-    dd = du * du + dv * dv
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = ((pu - au) * du + (pv - av) * dv) / dd
-    t = np.where(dd > 0, np.clip(t, 0.0, 1.0), 0.0)
-    eu = au + t * du - pu
-    ev = av + t * dv - pv
-    return eu * eu + ev * ev <= radius * radius
+    """The exact test of ``wall_cells``'s docstring, elementwise (tests repeat it per cell);
+    ``dd`` is du * du + dv * dv if already known. In place on a few temporaries, the same IEEE
+    operations in the same order as the rule. A zero-length segment divides by 1 instead of 0:
+    its dot product is 0, so t = 0, the rule's value there."""
+    if dd is None:
+        dd = du * du + dv * dv
+    if not dd.all():
+        dd = np.where(dd > 0, dd, 1.0)
+    t = (pu - au) * du
+    t += (pv - av) * dv
+    t /= dd
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
+    eu = t * du
+    eu += au
+    eu -= pu
+    ev = t * dv
+    ev += av
+    ev -= pv
+    eu *= eu
+    ev *= ev
+    eu += ev
+    return eu <= radius * radius
 
 
 def _expand(lo: FloatArray, hi: FloatArray) -> tuple[IntArray, IntArray]:
