@@ -362,3 +362,70 @@ def test_sharp_v_line_splits_without_a_false_leak() -> None:
     assert not (inner & outer).any()
     assert inner.sum() > 50 and outer.sum() > 500
     assert (inner | outer | line_cells(grid, v) | ~passable_cells(grid)).all()
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), conn=st.sampled_from([4, 8]), density=st.floats(0.0, 0.5))
+def test_component_of_equals_ndimage_label_on_wide_rows(seed: int, conn: int, density: float) -> None:
+    # Rows of 1..90 cells, so that the flat scan's row boundaries fall anywhere within its 8-byte
+    # words, and free cells in the first and last columns (runs that start or end a row).
+    rng = np.random.default_rng(seed)
+    h, w = int(rng.integers(1, 12)), int(rng.integers(1, 91))
+    free = rng.random((h, w)) > density
+    if rng.random() < 0.5:
+        free[:, int(rng.integers(0, w))] = False  # a blocking column: several components
+    r, c = int(rng.integers(0, h)), int(rng.integers(0, w))
+    labels, _ = ndimage.label(free, structure=ndimage.generate_binary_structure(2, 1 if conn == 4 else 2))
+    want = (labels == labels[r, c]) & free[r, c]
+    np.testing.assert_array_equal(component_of(free, r, c, conn), want)
+    # A view (not contiguous) gives the same.
+    padded = np.zeros((h, w + 3), dtype=bool)
+    padded[:, 1 : w + 1] = free
+    np.testing.assert_array_equal(component_of(padded[:, 1 : w + 1], r, c, conn), want)
+
+
+@settings(max_examples=200, deadline=None)
+@given(n=st.integers(0, 300), seed=st.integers(0, 2**32 - 1), density=st.floats(0.0, 0.2))
+def test_nonzero_bytes_equals_flatnonzero(n: int, seed: int, density: float) -> None:
+    from virtual_borders.core.lines import _nonzero_bytes
+
+    rng = np.random.default_rng(seed)
+    raw = (rng.random(8 * n) < density).astype(np.uint8) * rng.integers(1, 256, 8 * n).astype(np.uint8)
+    words = raw.view(np.uint64)
+    np.testing.assert_array_equal(_nonzero_bytes(words), np.flatnonzero(raw))
+
+
+def test_split_of_a_large_hall_equals_labelling_the_free_cells() -> None:
+    # Large enough that the fill's window grows to the whole map; the region must be exactly
+    # the seed's 4-connected component of the free cells minus the line's cells.
+    d = np.zeros((700, 600), dtype=np.int8)
+    d[0, :] = d[-1, :] = d[:, 0] = d[:, -1] = OCCUPIED
+    d[300:320, 100:140] = OCCUPIED  # an obstacle in the hall
+    d[500, 200:260] = -1  # unknown cells block too
+    grid = OccupancyGrid(d, 0.05)
+    line = np.array([[14.0, 0.02], [16.0, 20.0], [14.5, 34.98]])
+    region = split_region(grid, line, (5.0, 17.0))
+    free = passable_cells(grid) & ~line_cells(grid, line)
+    labels, _ = ndimage.label(free, structure=ndimage.generate_binary_structure(2, 1))
+    sx, sy = (int(v) for v in grid.cell_from_world(np.array([[5.0, 17.0]]))[0])
+    np.testing.assert_array_equal(region, labels == labels[sy, sx])
+    assert 0.3 < region.mean() < 0.6
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.data())
+def test_wall_cells_of_many_short_segments_match_the_reference(data: st.DataObject) -> None:
+    # A wiggly polyline of segments much shorter than the width (consecutive capsules overlap,
+    # the strip bound is tighter than the box for every slanted one), some vertices on centres.
+    grid = data.draw(grids())
+    n = data.draw(st.integers(5, 60))
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    s = np.linspace(0.0, 1.0, n)
+    uv = np.column_stack(
+        [-1 + (grid.width + 2) * s, grid.height / 2 + grid.height / 3 * np.sin(rng.uniform(2, 12) * s)]
+    )
+    snap = rng.random(n) < 0.3
+    uv[snap] = np.round(uv[snap] - 0.5) + 0.5
+    poly = to_world(grid, [(float(u), float(v)) for u, v in uv])
+    width = grid.resolution * data.draw(st.sampled_from([1.0, 2.0, 3.0]) | st.floats(0.5, 6.0))
+    np.testing.assert_array_equal(wall_cells(grid, poly, width), reference_wall(grid, poly, width))

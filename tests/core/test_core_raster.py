@@ -477,3 +477,79 @@ def test_fill_polygon_window_equals_fill_window_of_the_toggles(data: st.DataObje
     b = fill_window(w2, t, off, on)
     assert w1 == w2 and a.dtype == b.dtype == np.int8
     np.testing.assert_array_equal(a, b)
+
+
+def reference_mask_fast(polygon: NDArray[np.float64], grid: OccupancyGrid) -> NDArray[np.bool_]:
+    """``reference_mask`` with the loop over cells done by numpy, one edge at a time: the same
+    IEEE operations per cell (scalars of the edge, an array of centres), so the same decisions,
+    fast enough for polygons of thousands of vertices."""
+    uv = [(float(u), float(v)) for u, v in grid.grid_from_world(polygon)]
+    vc, uc = np.meshgrid(np.arange(grid.height) + 0.5, np.arange(grid.width) + 0.5, indexing="ij")
+    inside = np.zeros(grid.shape, dtype=bool)
+    for i in range(len(uv)):
+        au, av = uv[i]
+        bu, bv = uv[i - 1]
+        straddle = (au > uc) != (bu > uc)
+        if straddle.any():
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inside ^= straddle & (vc < (bv - av) * (uc - au) / (bu - au) + av)
+    return inside
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.data())
+def test_dense_many_vertex_polygons_with_vertices_on_centres_match_reference(data: st.DataObject) -> None:
+    # Thousands of vertices, many per cell, part of them snapped to cell centres and grid lines
+    # (ties in every direction), with zero-length and axis-parallel edges among them; on grids
+    # wide enough that rows span several 8-cell words of the painter.
+    w, h = data.draw(st.integers(9, 70)), data.draw(st.integers(1, 50))
+    grid = OccupancyGrid.filled(w, h, data.draw(st.sampled_from([0.125, 0.5, 1.0])))
+    n = data.draw(st.integers(200, 3000))
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**32 - 1)))
+    t = np.sort(rng.uniform(0, 2 * math.pi, n))
+    r = rng.uniform(0.3, 1.0, n) * max(w, h) * 0.55
+    uv = np.column_stack([w / 2 + r * np.cos(t), h / 2 + r * np.sin(t)])
+    snap = rng.random(n) < data.draw(st.floats(0.0, 1.0))
+    uv[snap] = np.floor(uv[snap] * 2) / 2 + rng.choice([0.0, 0.5], (int(snap.sum()), 2))
+    repeat = rng.random(n) < 0.05
+    uv[1:][repeat[1:]] = uv[:-1][repeat[1:]]
+    polygon = to_world(grid, [(float(u), float(v)) for u, v in uv])
+    got = rasterize(polygon, grid)
+    np.testing.assert_array_equal(got, reference_mask_fast(polygon, grid))
+    window, sub = rasterize_window(polygon, grid)
+    np.testing.assert_array_equal(got[window.slices], sub)
+
+
+def test_fast_reference_agrees_with_the_literal_one() -> None:
+    grid = OccupancyGrid.filled(12, 9, 0.5)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        uv = [(float(u), float(v)) for u, v in rng.integers(-2, 28, (7, 2)) / 2.0]
+        polygon = to_world(grid, uv)
+        np.testing.assert_array_equal(reference_mask_fast(polygon, grid), reference_mask(polygon, grid))
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    size=st.integers(0, 80),
+    data=st.data(),
+    off=st.integers(0, 255),
+    on=st.integers(0, 255),
+)
+def test_painter_writes_the_runs_and_fixes_cell_by_cell(size: int, data: st.DataObject, off: int, on: int) -> None:
+    # Boundaries anywhere, several in one 8-cell word, on word edges, at the very end; sizes
+    # that are not a multiple of 8.
+    from virtual_borders.core.raster import _paint
+
+    bounds = np.array(sorted(data.draw(st.sets(st.integers(0, size)))), dtype=np.int64)
+    fixes = np.array(data.draw(st.lists(st.integers(0, max(size - 1, 0)), max_size=5)) if size else [], dtype=np.int64)
+    states = np.array(data.draw(st.lists(st.booleans(), min_size=len(fixes), max_size=len(fixes))), dtype=bool)
+    got = _paint((bounds, fixes, states), size, np.uint8(off), np.uint8(on))
+    want = np.full(size, off, dtype=np.uint8)
+    for k in range(size):
+        if np.count_nonzero(bounds <= k) % 2:
+            want[k] = on
+    for cell, state in zip(fixes, states):
+        want[cell] = on if state else off
+    assert got.shape == (size,) and got.dtype == np.uint8
+    np.testing.assert_array_equal(got, want)
