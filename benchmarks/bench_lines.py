@@ -14,6 +14,8 @@ Run: .venv/bin/python benchmarks/bench_lines.py [--repeat 7]
 from __future__ import annotations
 
 import argparse
+import os
+import statistics
 import time
 from collections.abc import Callable
 
@@ -57,21 +59,29 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=7)
     args = ap.parse_args()
+    # Other processes inflate every timing; the load says how much to trust a run.
+    print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     n, res = 4000, 0.025
 
     a = np.zeros((n, n), np.int8)
     b = np.ones((n, n), np.int8)
-    floor = min_ms(lambda: np.maximum(a, b, out=a), args.repeat)
-
     grid = OccupancyGrid.filled(n, n, res)
     t = np.linspace(0.0, 1.0, 2000)
     wall = np.column_stack([5.0 + 90.0 * t, 50.0 + 20.0 * np.sin(6.0 * t)])
-    ours = min_ms(lambda: wall_cells(grid, wall, 0.1), args.repeat)
+    # Interleaved runs, so that load from other processes hits both alike; medians and fastest.
+    floors, walls = [], []
+    for _ in range(3 * args.repeat):
+        floors.append(min_ms(lambda: np.maximum(a, b, out=a), 1))
+        walls.append(min_ms(lambda: wall_cells(grid, wall, 0.1), 1))
+    floor, ours = statistics.median(floors), statistics.median(walls)
     cells = int(wall_cells(grid, wall, 0.1).sum())
     print(f"wall: 2000 vertices, 0.1 m wide, across a {n} x {n} grid ({cells:,} cells)")
-    print(f"  one in-place numpy.maximum pass: {floor:8.2f} ms")
-    print(f"  wall_cells:                      {ours:8.2f} ms")
-    print(f"  ratio: {ours / floor:.2f}x the maximum pass   (target <= 4x)")
+    print(f"  one in-place numpy.maximum pass: {floor:8.2f} ms median, {min(floors):.2f} ms fastest")
+    print(f"  wall_cells:                      {ours:8.2f} ms median, {min(walls):.2f} ms fastest")
+    print(
+        f"  ratio: {ours / floor:.2f}x the maximum pass (medians; {min(walls) / min(floors):.2f}x fastest)"
+        "   (target <= 4x)"
+    )
     # The same wall merged into a map through its kind (what fusion runs): the cells and one
     # masked maximum over the grid.
     the_wall = Wall(wall, 0.1)
@@ -111,11 +121,12 @@ def main() -> int:
         ext, _ = extend_ends(hall_grid, hline, 20.0)
         return split_region(hall_grid, ext, (25.0, 50.0))
 
-    hall_ms = min_ms(hall_split, max(3, args.repeat // 2))
+    hall_runs = [min_ms(hall_split, 1) for _ in range(max(3, args.repeat))]
+    hall_ms = statistics.median(hall_runs)
     hall_cells = int(np.asarray(hall_split()).sum())
     print(
-        f"  b. a 100 m hall split in two ({hall_cells:,} cells): {hall_ms:8.1f} ms  "
-        f"({hall_ms / label_ms:.2f}x the full label; target <= 100 ms)"
+        f"  b. a 100 m hall split in two ({hall_cells:,} cells): {hall_ms:8.1f} ms median, "
+        f"{min(hall_runs):.1f} ms fastest ({hall_ms / label_ms:.2f}x the full label; target <= 100 ms)"
     )
     return 0
 

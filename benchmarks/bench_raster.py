@@ -15,7 +15,7 @@
    mask, which must write every cell of the grid). Targets: ours <= 2x fillPoly at 2000 and
    20 000 vertices, <= 2 ms at 100 vertices on 4000². Printed as a markdown table.
 
-Run: .venv/bin/python benchmarks/bench_raster.py [--repeat 15] [--quick] [--table-only]
+Run: .venv/bin/python benchmarks/bench_raster.py [--repeat 15] [--quick] [--table-only] [--stat median|min]
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
+import os
 import statistics
 import time
 import tracemalloc
@@ -93,7 +94,7 @@ def once_ms(fn: Callable[..., object], *args: object) -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
-def scaling_table(repeat: int) -> None:
+def scaling_table(repeat: int, stat: Callable[[list[float]], float] = statistics.median) -> None:
     import cv2
 
     print(
@@ -107,20 +108,20 @@ def scaling_table(repeat: int) -> None:
         radius = side * math.sqrt(0.44 / math.pi)
         a = np.zeros(grid.shape, np.int8)
         b = np.ones(grid.shape, np.int8)
-        floor = min(once_ms(functools.partial(np.maximum, a, b, out=a)) for _ in range(repeat))
+        floor = stat([once_ms(functools.partial(np.maximum, a, b, out=a)) for _ in range(repeat)])
         for n in (100, 2000, 20000):
             t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
             poly = np.column_stack([side / 2 + radius * np.cos(t), side / 2 + radius * np.sin(t)])
             pts = [np.round(grid.grid_from_world(poly) - 0.5).astype(np.int32)]
             img = np.zeros(grid.shape, np.uint8)
-            # Interleaved, so that load from other processes hits all three alike; the fastest
-            # run of each is the least disturbed one.
+            # Interleaved, so that load from other processes hits all three alike; each column
+            # is the median of its runs (or the fastest, the least disturbed one, with --stat min).
             ours, full, cv = [], [], []
             for _ in range(repeat):
                 ours.append(once_ms(rasterize_window, poly, grid))
                 full.append(once_ms(rasterize, poly, grid))
                 cv.append(once_ms(cv2.fillPoly, img, pts, 1))
-            o, f, c = min(ours), min(full), min(cv)
+            o, f, c = stat(ours), stat(full), stat(cv)
             print(f"| {n_cells}² | {n:,} | {o:.2f} ms | {f:.2f} ms | {c:.2f} ms | {floor:.2f} ms | {o / c:.2f}x |")
 
 
@@ -129,9 +130,13 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=15)
     ap.add_argument("--quick", action="store_true", help="time the pure-Python baseline on every 10th row only")
     ap.add_argument("--table-only", action="store_true", help="print the scaling table only")
+    ap.add_argument("--stat", choices=("median", "min"), default="median", help="statistic of the table's runs")
     args = ap.parse_args()
+    stat: Callable[[list[float]], float] = statistics.median if args.stat == "median" else min
+    # Other processes inflate every timing; the load says how much to trust a run.
+    print("load average (1, 5, 15 min): " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     if args.table_only:
-        scaling_table(args.repeat)
+        scaling_table(args.repeat, stat)
         return 0
     rng = np.random.default_rng(7)
 
@@ -189,7 +194,7 @@ def main() -> int:
     except ImportError:
         pass
     print()
-    scaling_table(args.repeat)
+    scaling_table(args.repeat, stat)
     return 0
 
 
