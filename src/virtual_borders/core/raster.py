@@ -10,13 +10,14 @@ sparse toggle image gives the mask.
 
 Cost. The crossings of all edges are computed at once with numpy (one entry per edge and cell
 column or row it spans), so that part grows with the vertex count plus the polygon's size in
-cells, never with a loop over edges or cells. ``rasterize``, ``rasterize_window`` and
-``fill_polygon_window`` then write the mask as runs along the rows with one np.repeat (memset
-speed) and re-decide by the column rule the few cells where the row and column rules could
-disagree (see ``_polygon_runs``). ``fill_window``, which only has the column toggles, runs the
-XOR up the columns in blocks (see ``_fill``). ``cv2.fillPoly`` (inexact: it rounds vertices to
-cells and fills by its own rule) is the yardstick; ``benchmarks/bench_raster.py`` prints the
-table.
+cells, never with a loop over edges or cells; over all edges it is one comparison per axis, the
+rest runs on the edges that cross a centre line (see ``_spans``). ``rasterize``,
+``rasterize_window`` and ``fill_polygon_window`` then write the mask as runs along the rows,
+eight cells per step (see ``_paint``), and re-decide by the column rule the few cells where the
+row and column rules could disagree (see ``_polygon_runs``). ``fill_window``, which only has
+the column toggles, runs the XOR up the columns in blocks (see ``_fill``). ``cv2.fillPoly``
+(inexact: it rounds vertices to cells and fills by its own rule) is the yardstick;
+``benchmarks/bench_raster.py`` prints the table.
 """
 
 from __future__ import annotations
