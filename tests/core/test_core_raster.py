@@ -539,17 +539,39 @@ def test_fast_reference_agrees_with_the_literal_one() -> None:
 def test_painter_writes_the_runs_and_fixes_cell_by_cell(size: int, data: st.DataObject, off: int, on: int) -> None:
     # Boundaries anywhere, several in one 8-cell word, on word edges, at the very end; sizes
     # that are not a multiple of 8.
-    from virtual_borders.core.raster import _paint
+    # Both painters (bytes for small windows, words for large ones), the fixes on top.
+    from virtual_borders.core.raster import _paint, _runs_by_bytes, _runs_by_words
 
     bounds = np.array(sorted(data.draw(st.sets(st.integers(0, size)))), dtype=np.int64)
     fixes = np.array(data.draw(st.lists(st.integers(0, max(size - 1, 0)), max_size=5)) if size else [], dtype=np.int64)
     states = np.array(data.draw(st.lists(st.booleans(), min_size=len(fixes), max_size=len(fixes))), dtype=bool)
-    got = _paint((bounds, fixes, states), size, np.uint8(off), np.uint8(on))
-    want = np.full(size, off, dtype=np.uint8)
+    runs = np.full(size, off, dtype=np.uint8)
     for k in range(size):
         if np.count_nonzero(bounds <= k) % 2:
-            want[k] = on
+            runs[k] = on
+    for painter in (_runs_by_bytes, _runs_by_words):
+        got = painter(bounds, size, np.uint8(off), np.uint8(on))
+        assert got.shape == (size,) and got.dtype == np.uint8
+        np.testing.assert_array_equal(got, runs)
+    want = runs.copy()
     for cell, state in zip(fixes, states):
         want[cell] = on if state else off
-    assert got.shape == (size,) and got.dtype == np.uint8
-    np.testing.assert_array_equal(got, want)
+    np.testing.assert_array_equal(_paint((bounds, fixes, states), size, np.uint8(off), np.uint8(on)), want)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_large_windows_painted_by_words_match_reference(seed: int) -> None:
+    # Over a million cells, so the mask is painted eight cells per word; an odd width puts the
+    # rows' ends anywhere within the words; the star reaches beyond the map.
+    grid = OccupancyGrid.filled(1203, 901, 0.5)
+    rng = np.random.default_rng(seed)
+    n = 60
+    t = np.sort(rng.uniform(0, 2 * math.pi, n))
+    r = rng.uniform(0.3, 0.75, n) * 1100
+    uv = [(601.5 + ri * math.cos(ti), 450.5 + ri * math.sin(ti)) for ri, ti in zip(r, t)]
+    polygon = to_world(grid, uv)
+    got = rasterize(polygon, grid)
+    np.testing.assert_array_equal(got, reference_mask_fast(polygon, grid))
+    window, sub = rasterize_window(polygon, grid)
+    assert sub.size > 1 << 20
+    np.testing.assert_array_equal(got[window.slices], sub)

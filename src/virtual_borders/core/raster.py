@@ -64,8 +64,9 @@ def rasterize_window(polygon: ArrayLike, grid: OccupancyGrid) -> tuple[Window, B
     """The polygon's mask restricted to its bounding box within the grid: (window, mask of the
     window's shape). Fusion works on this window only, so a small border on a large map costs
     little more than the border itself."""
-    window, layer = fill_polygon_window(polygon, grid, np.bool_(False), np.bool_(True))
-    return window, layer
+    window, flat = _polygon_runs(polygon, grid, full=False)
+    bh, bw = _height(window), _width(window)
+    return window, _paint(flat, bh * bw, np.uint8(0), np.uint8(1)).reshape(bh, bw).view(np.bool_)
 
 
 def fill_polygon_window(
@@ -343,19 +344,37 @@ def _fill(out: NDArray[np.uint8], window: Window, rows: IntArray, cols: IntArray
 
 
 _WORD = np.dtype("<u8")
+_BYTE_RUNS_UP_TO = 1 << 20
 _ONES = np.uint64(0x0101010101010101)
 
 
 def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
     """A flat array of ``size`` cells from sorted, distinct run boundaries (where the state flips
-    along the flat order, ``off`` first) and exact corrections (cells, states).
+    along the flat order, ``off`` first) and exact corrections (cells, states)."""
+    bounds, fix_cells, fix_states = flat
+    out = _runs_by_bytes(bounds, size, off, on) if size <= _BYTE_RUNS_UP_TO else _runs_by_words(bounds, size, off, on)
+    if len(fix_cells):
+        out[fix_cells] = np.where(fix_states, on, off)
+    return out
 
-    The runs are written eight cells at a time: np.repeat of 8-byte words runs at memory speed,
+
+def _runs_by_bytes(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
+    """The runs by one np.repeat of bytes: a loop step per cell, but few numpy calls, the cheaper
+    way for a small window."""
+    edges = np.empty(len(bounds) + 2, dtype=np.int64)
+    edges[0], edges[-1] = 0, size
+    edges[1:-1] = bounds
+    values = np.empty(len(bounds) + 1, dtype=np.uint8)
+    values[0::2], values[1::2] = off, on
+    return np.repeat(values, edges[1:] - edges[:-1])
+
+
+def _runs_by_words(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
+    """The runs written eight cells at a time: np.repeat of 8-byte words runs at memory speed,
     where repeating single bytes costs a loop step per cell. A word holding no boundary takes
     the state after the last boundary before it; each word holding one or more boundaries (a
     few per row of the mask) is then set byte by byte from the parity of the boundaries before
     it and a mask per boundary (its byte and those after it flip), combined by XOR."""
-    bounds, fix_cells, fix_states = flat
     n_words = -(-size // 8)
     edges = np.empty(len(bounds) + 2, dtype=np.int64)
     edges[0], edges[-1] = 0, n_words
@@ -376,10 +395,7 @@ def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, 
         state = np.bitwise_xor.reduceat(masks, first)
         state ^= (split[first] & 1).astype(np.uint64) * _ONES
         words[word[first]] = off_word ^ (state * flip)
-    out = words.view(np.uint8)[:size]
-    if len(fix_cells):
-        out[fix_cells] = np.where(fix_states, on, off)
-    return out
+    return words.view(np.uint8)[:size]
 
 
 def _polygon_runs(
