@@ -426,8 +426,11 @@ def _polygon_runs(
     empty = (_NONE, _NONE, np.zeros(0, dtype=bool))
     if len(uv) < 2:
         return Window(0, 0, 0, 0), empty
-    xu = uv[:, 0] - 0.5
-    xv = uv[:, 1] - 0.5
+    # Contiguous copies: the gathers below are 1-D, cheaper than indexing the (N, 2) array.
+    u = np.ascontiguousarray(uv[:, 0])
+    v = np.ascontiguousarray(uv[:, 1])
+    xu = u - 0.5
+    xv = v - 0.5
     cu = np.ceil(xu)
     cv = np.ceil(xv)
     # Column crossings, by the reference's expression term for term (see _column_pass).
@@ -441,8 +444,9 @@ def _polygon_runs(
         if col1 <= col0:
             return Window(row0, max(int(min(vmax, grid.height)), row0), col0, col1), empty
         return Window(row0, row0, col0, col1), empty
-    au, av = uv[cedge, 0], uv[cedge, 1]
-    vcross = (uv[cedge - 1, 1] - av) * (ccols + 0.5 - au) / (uv[cedge - 1, 0] - au) + av
+    prev = cedge - 1
+    au, av = u[cedge], v[cedge]
+    vcross = (v[prev] - av) * (ccols + 0.5 - au) / (u[prev] - au) + av
     xc = vcross - 0.5
     rows_f = np.ceil(xc)
     row0 = int(min(max(float(rows_f.min()), 0.0), grid.height))
@@ -457,8 +461,9 @@ def _polygon_runs(
     # Row crossings: the runs.
     edge, rows, v_ext = _spans(cv, row0, row1)
     vmin, vmax = v_ext if v_ext is not None else (float(cv[0]), float(cv[0]))
-    au, av = uv[edge, 0], uv[edge, 1]
-    xs = (uv[edge - 1, 0] - au) * (rows + 0.5 - av) / (uv[edge - 1, 1] - av) + au - 0.5
+    prev = edge - 1
+    au, av = u[edge], v[edge]
+    xs = (u[prev] - au) * (rows + 0.5 - av) / (v[prev] - av) + au - 0.5
     t = np.ceil(xs)
     keys = np.clip(t, col0, col1).astype(np.int64)
     keys += rows * stride + (base - row0 * stride - col0)
