@@ -537,12 +537,13 @@ def test_fast_reference_agrees_with_the_literal_one() -> None:
     on=st.integers(0, 255),
 )
 def test_painter_writes_the_runs_and_fixes_cell_by_cell(size: int, data: st.DataObject, off: int, on: int) -> None:
-    # Boundaries anywhere, several in one 8-cell word, on word edges, at the very end; sizes
-    # that are not a multiple of 8.
+    # Boundaries anywhere, several in one 8-cell word, on word edges, at the very end, repeated;
+    # sizes that are not a multiple of 8.
     # Both painters (bytes for small windows, words for large ones), the fixes on top.
     from virtual_borders.core.raster import _paint, _runs_by_bytes, _runs_by_words
 
-    bounds = np.array(sorted(data.draw(st.sets(st.integers(0, size)))), dtype=np.int64)
+    # Sorted, repeats allowed (a run ending where the next begins, as a split's rows do).
+    bounds = np.array(sorted(data.draw(st.lists(st.integers(0, size), max_size=40))), dtype=np.int64)
     fixes = np.array(data.draw(st.lists(st.integers(0, max(size - 1, 0)), max_size=5)) if size else [], dtype=np.int64)
     states = np.array(data.draw(st.lists(st.booleans(), min_size=len(fixes), max_size=len(fixes))), dtype=bool)
     runs = np.full(size, off, dtype=np.uint8)

@@ -28,6 +28,7 @@ from scipy.sparse.csgraph import connected_components
 from ..errors import BorderError
 from .geometry import FloatArray, as_points
 from .grid import OCCUPIED_THRESHOLD, OccupancyGrid
+from .raster import paint_runs
 
 BoolArray = NDArray[np.bool_]
 IntArray = NDArray[np.int64]
@@ -399,13 +400,10 @@ def component_of(free: BoolArray, row: int, col: int, connectivity: int = 4) -> 
     _, label = connected_components(graph, directed=False)
     seed_run = int(np.searchsorted(start_keys, row * stride + col, side="right")) - 1
     chosen = np.flatnonzero(label == label[seed_run])
-    bounds = np.empty(2 * len(chosen) + 2, dtype=np.int64)
-    bounds[0], bounds[-1] = 0, h * w
-    bounds[1:-1:2] = run_row[chosen] * w + run_start[chosen]
-    bounds[2:-1:2] = run_row[chosen] * w + run_end[chosen]
-    values = np.zeros(len(bounds) - 1, dtype=np.uint8)
-    values[1::2] = 1
-    return np.repeat(values, bounds[1:] - bounds[:-1]).reshape(h, w).view(np.bool_)
+    bounds = np.empty(2 * len(chosen), dtype=np.int64)
+    bounds[0::2] = run_row[chosen] * w + run_start[chosen]
+    bounds[1::2] = run_row[chosen] * w + run_end[chosen]
+    return paint_runs(bounds, h * w, np.uint8(0), np.uint8(1)).reshape(h, w).view(np.bool_)
 
 
 def _row_runs(free: BoolArray) -> tuple[IntArray, IntArray, IntArray]:
@@ -423,8 +421,10 @@ def _row_runs(free: BoolArray) -> tuple[IntArray, IntArray, IntArray]:
     h, w = free.shape
     f = np.ascontiguousarray(free).reshape(-1)
     size = h * w
-    words = np.zeros(-(-size // 8), dtype=np.uint64)
+    # Not zeroed first (a pass over the map): every byte is written below.
+    words = np.empty(-(-size // 8), dtype=np.uint64)
     change = words.view(np.bool_)
+    change[size:] = False
     np.not_equal(f[1:], f[:-1], out=change[1:size])
     change[0:size:w] = False
     flat = _nonzero_bytes(words)

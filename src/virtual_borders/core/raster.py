@@ -352,10 +352,20 @@ def _paint(flat: tuple[IntArray, IntArray, IntArray], size: int, off: np.uint8, 
     """A flat array of ``size`` cells from sorted, distinct run boundaries (where the state flips
     along the flat order, ``off`` first) and exact corrections (cells, states)."""
     bounds, fix_cells, fix_states = flat
-    out = _runs_by_bytes(bounds, size, off, on) if size <= _BYTE_RUNS_UP_TO else _runs_by_words(bounds, size, off, on)
+    out = paint_runs(bounds, size, off, on)
     if len(fix_cells):
         out[fix_cells] = np.where(fix_states, on, off)
     return out
+
+
+def paint_runs(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
+    """A fresh flat array of ``size`` one-byte cells, ``off`` up to the first of the sorted
+    ``bounds`` (in 0..size), then flipping between ``on`` and ``off`` at each (a value given
+    twice flips twice, i.e. not at all: one run ending where the next begins): the one home for
+    writing a mask given as runs (polygons here, a split's region in core.lines)."""
+    if size <= _BYTE_RUNS_UP_TO:
+        return _runs_by_bytes(bounds, size, off, on)
+    return _runs_by_words(bounds, size, off, on)
 
 
 def _runs_by_bytes(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
