@@ -195,12 +195,12 @@ def _spans(c: FloatArray, floor: int, ceiling: int) -> tuple[IntArray, IntArray,
     changed = np.empty(n, dtype=bool)
     changed[0] = c[0] != c[-1]
     np.not_equal(c[1:], c[:-1], out=changed[1:])
-    k = np.flatnonzero(changed)
+    k = changed.nonzero()[0]
     if len(k) == 0:
         return _NONE, _NONE, None
     ca, cb = c[k], c[k - 1]
     lo, hi = np.minimum(ca, cb), np.maximum(ca, cb)
-    extent = (float(lo.min()), float(hi.max()))
+    extent = (float(_least(lo)), float(_greatest(hi)))
     if extent[0] < floor or extent[1] > ceiling:
         np.maximum(lo, floor, out=lo)
         np.minimum(hi, ceiling, out=hi)
@@ -208,15 +208,22 @@ def _spans(c: FloatArray, floor: int, ceiling: int) -> tuple[IntArray, IntArray,
         k, lo, hi = k[some], lo[some], hi[some]
     counts = (hi - lo).astype(np.int64)
     first = lo.astype(np.int64)
-    total = int(counts.sum())
+    total = int(_total(counts))
     if total == len(k):
         # Every crossing edge spans one value (typical of many-vertex polygons): no expansion.
         return k, first, extent
     ends = np.cumsum(counts)
-    rep = np.repeat(np.arange(len(k)), counts)
-    values = np.arange(total, dtype=np.int64) - np.repeat(ends - counts - first, counts)
+    rep = np.arange(len(k)).repeat(counts)
+    values = np.arange(total, dtype=np.int64) - (ends - counts - first).repeat(counts)
     return k[rep], values, extent
 
+
+# The ufunc reductions themselves: ndarray.min/max/sum/any pass through Python wrappers, whose
+# cost is most of a call on the small arrays a polygon's crossings make.
+_least = np.minimum.reduce
+_greatest = np.maximum.reduce
+_total = np.add.reduce
+_any = np.logical_or.reduce
 
 _NONE = np.zeros(0, dtype=np.int64)
 _NOWHERE = np.zeros(0, dtype=np.float64)
@@ -376,7 +383,7 @@ def _runs_by_bytes(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> 
     edges[1:-1] = bounds
     values = np.empty(len(bounds) + 1, dtype=np.uint8)
     values[0::2], values[1::2] = off, on
-    return np.repeat(values, edges[1:] - edges[:-1])
+    return values.repeat(edges[1:] - edges[:-1])
 
 
 def _runs_by_words(bounds: IntArray, size: int, off: np.uint8, on: np.uint8) -> NDArray[np.uint8]:
@@ -449,7 +456,7 @@ def _polygon_runs(
     col0 = int(min(max(umin, 0.0), grid.width))
     col1 = max(int(min(umax, grid.width)), col0)
     if col1 <= col0 or len(cedge) == 0:
-        vmin, vmax = float(cv.min()), float(cv.max())
+        vmin, vmax = float(_least(cv)), float(_greatest(cv))
         row0 = int(min(max(vmin, 0.0), grid.height))
         if col1 <= col0:
             return Window(row0, max(int(min(vmax, grid.height)), row0), col0, col1), empty
@@ -459,8 +466,8 @@ def _polygon_runs(
     vcross = (v[prev] - av) * (ccols + 0.5 - au) / (u[prev] - au) + av
     xc = vcross - 0.5
     rows_f = np.ceil(xc)
-    row0 = int(min(max(float(rows_f.min()), 0.0), grid.height))
-    row1 = int(max(min(float(rows_f.max()), grid.height), row0))
+    row0 = int(min(max(float(_least(rows_f)), 0.0), grid.height))
+    row1 = int(max(min(float(_greatest(rows_f)), grid.height), row0))
     window = Window(row0, row1, col0, col1)
     if row1 <= row0:
         return window, empty
@@ -475,10 +482,10 @@ def _polygon_runs(
     au, av = u[edge], v[edge]
     xs = (u[prev] - au) * (rows + 0.5 - av) / (v[prev] - av) + au - 0.5
     t = np.ceil(xs)
-    keys = np.clip(t, col0, col1).astype(np.int64)
+    keys = np.minimum(np.maximum(t, col0), col1).astype(np.int64)
     keys += rows * stride + (base - row0 * stride - col0)
     keys.sort()
-    if len(keys) > 1 and bool((keys[1:] == keys[:-1]).any()):
+    if len(keys) > 1 and bool(_any(keys[1:] == keys[:-1])):
         keys = _odd_multiplicity(keys)
 
     # Possible ties: a crossing within tol of a centre (ceil(x) - x is in [0, 1); the centre is
@@ -491,12 +498,12 @@ def _polygon_runs(
     near_col = np.abs(d_col - 0.5) >= 0.5 - tol
     d_u = cu - xu
     near_u = np.abs(d_u - 0.5) >= 0.5 - tol
-    if not (near_row.any() or near_col.any() or near_u.any()):
+    if not (_any(near_row) or _any(near_col) or _any(near_u)):
         return window, (keys, _NONE, np.zeros(0, dtype=bool))
-    k = np.flatnonzero(near_row)
-    cand_r = [rows[k], (rows_f[j := np.flatnonzero(near_col)] - (d_col[j] > 0.5)).astype(np.int64)]
+    k = near_row.nonzero()[0]
+    cand_r = [rows[k], (rows_f[j := near_col.nonzero()[0]] - (d_col[j] > 0.5)).astype(np.int64)]
     cand_c = [(t[k] - (d_row[k] > 0.5)).astype(np.int64), ccols[j]]
-    k = np.flatnonzero(near_u)
+    k = near_u.nonzero()[0]
     d_v = cv[k] - xv[k]
     both = np.abs(d_v - 0.5) >= 0.5 - tol
     k = k[both]
