@@ -51,7 +51,11 @@ def test_real_photo_ids_and_corners() -> None:
     for d in dets:
         assert np.abs(d.corners - np.array(PHOTO_CORNERS[d.marker_id])).max() <= 1.0
         assert d.reprojection_error < 1.0
-    # Only the configured ids are cube faces; the largest of them is chosen.
+    # The markers lie flat on a sheet under a camera that is not a robot's: taken through the
+    # default robot mount none of them is a level face shown to the robot, so none counts.
+    assert iface.choose(dets) is None
+    # With the level rule relaxed, only the configured ids are cube faces; the largest counts.
+    iface = _iface(dictionary="DICT_6X6_250", green_id=40, blue_id=98, red_id=62, max_face_tilt_deg=89.0)
     chosen = iface.choose(dets)
     assert chosen is not None and chosen.marker_id in (40, 98, 62)
     assert chosen.marker_id == max((d for d in dets if d.marker_id in (40, 98, 62)), key=lambda d: d.area_px).marker_id
@@ -252,3 +256,41 @@ def test_oblique_red_face_does_not_end_a_recording(frames: dict[str, np.ndarray]
 def test_face_angle_limit_is_validated() -> None:
     with pytest.raises(ConfigError, match="max_face_angle_deg"):
         MarkerConfig(max_face_angle_deg=95.0)
+
+
+def _face(iface: MarkerInterface, marker_id: int, centre_base: np.ndarray, normal_base: np.ndarray,
+          area: float) -> object:
+    """A detection of a face at ``centre_base`` with outward ``normal_base`` (base_link)."""
+    from virtual_borders.interfaces.markers import MarkerDetection
+
+    cam_from_base = MOUNT.camera_from_base()
+    z = cam_from_base[:3, :3] @ (normal_base / np.linalg.norm(normal_base))
+    x = np.cross([0.0, 1.0, 0.0], z) if abs(z[1]) < 0.9 else np.cross([1.0, 0.0, 0.0], z)
+    x /= np.linalg.norm(x)
+    rot = np.column_stack([x, np.cross(z, x), z])
+    rvec, _ = cv2.Rodrigues(rot)
+    tvec = cam_from_base[:3, :3] @ centre_base + cam_from_base[:3, 3]
+    return MarkerDetection(marker_id, np.zeros((4, 2)), rvec.reshape(3), tvec, 0.05, area)
+
+
+def test_top_face_of_a_cube_carried_close_below_the_camera_never_counts() -> None:
+    """Carried 0.3 m below the camera and 0.25 m ahead of it, the cube's blue front faces the robot
+    and its red top faces up; seen from above at about 50°, the top is as square to the camera
+    as the front and looked larger: before, red counted and ended the recording."""
+    iface = _iface()
+    cam = MOUNT.base_from_camera()[:3, 3]
+    centre = cam + np.array([0.25, 0.0, -0.30])
+    front = _face(iface, 1, centre - np.array([0.05, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 4500.0)
+    top = _face(iface, 2, centre + np.array([0.0, 0.0, 0.05]), np.array([0.0, 0.0, 1.0]), 4600.0)
+    limit = iface.config.max_face_angle_deg
+    assert math.degrees(top.view_angle) < limit < math.degrees(front.view_angle)  # type: ignore[attr-defined]
+    assert iface.choose([front, top]) is None  # type: ignore[list-item]
+    # The front shown a little more squarely counts; the top still never does.
+    front_ok = _face(iface, 1, centre - np.array([0.05, 0.0, 0.0]), np.array([-1.0, 0.0, 0.35]), 4500.0)
+    chosen = iface.choose([front_ok, top])  # type: ignore[list-item]
+    assert chosen is not None and chosen.marker_id == 1
+
+
+def test_face_tilt_limit_is_validated() -> None:
+    with pytest.raises(ConfigError, match="max_face_tilt_deg"):
+        MarkerConfig(max_face_tilt_deg=0.0)

@@ -45,6 +45,18 @@ def test_keep_off_point_beyond_the_margin_is_accepted() -> None:
     assert run.session.outcome is not None and run.session.outcome.kind is OutcomeKind.DONE, run.session.outcome
 
 
+def test_red_shown_before_the_loop_is_closed_fails_instead_of_closing_it_with_a_straight_line() -> None:
+    """Red (a false colour, or a person who stops early) three edges round a 2 m square: the
+    recording ends about 2 m from its start. Before, the gap was closed with a straight line, a
+    border nobody walked, and the side judged against it."""
+    square2 = square(2.0, 1.5, 1.5)
+    run = simulate_teaching(square2, np.array([2.5, 2.5]), prior=PRIOR, overshoot=-2.0)
+    s = run.session
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
+    assert "from where it began" in s.outcome.reason and "walk on round the area" in s.outcome.reason
+    assert s.border is None and s.posterior is None
+
+
 def test_margin_is_a_config_value() -> None:
     near = np.array([2.0, 1.05])
     run = simulate_teaching(BORDER, near, config=TeachingConfig(side_margin_m=0.02), prior=PRIOR)

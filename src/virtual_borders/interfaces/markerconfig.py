@@ -72,6 +72,11 @@ class MarkerConfig:
     # sight to it. 50° keeps a side face turned by a careless hand and rejects the top face of a
     # cube on the floor seen from the robot's camera (about 60-70° at 0.5-1.5 m) or carried.
     max_face_angle_deg: float = 50.0
+    # ... and only when that normal lies within this angle of level (in base_link): a person shows
+    # a face by turning it towards the robot. The top face of a cube carried close below the
+    # camera is seen as squarely as its front (both about 50° from the line of sight): without
+    # this rule its red top counted in 3 frames and ended a recording half way round.
+    max_face_tilt_deg: float = 45.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.corner_refinement, CornerRefinement):
@@ -100,6 +105,9 @@ class MarkerConfig:
         a = self.max_face_angle_deg
         if isinstance(a, bool) or not isinstance(a, (int, float)) or not 0 < a < 90:
             raise ConfigError(f"marker max_face_angle_deg: expected a number in (0, 90), got {a!r}")
+        a = self.max_face_tilt_deg
+        if isinstance(a, bool) or not isinstance(a, (int, float)) or not 0 < a < 90:
+            raise ConfigError(f"marker max_face_tilt_deg: expected a number in (0, 90), got {a!r}")
 
     @property
     def ids(self) -> tuple[int, int, int]:

@@ -3,7 +3,8 @@
 Per camera frame: ``cv2.aruco.ArucoDetector`` with sub-pixel corner refinement finds the markers;
 ``cv2.solvePnP(..., SOLVEPNP_IPPE_SQUARE)`` gives each one's pose. Of the cube's faces in view
 the largest that is deliberately shown counts: its normal within ``max_face_angle_deg`` of the
-line of sight (an oblique top or side face of a carried cube never counts). Its id becomes an
+line of sight and about level (an oblique side face, or the top face of a carried cube however
+squarely it is seen, never counts). Its id becomes an
 event only after ``debounce_frames`` consecutive frames (turning the cube shows other faces for a
 moment). The cube's centre, from its largest face whether it counts or not, through the camera
 mount becomes the target on the floor.
@@ -159,14 +160,21 @@ class MarkerInterface:
 
     def choose(self, detections: list[MarkerDetection]) -> MarkerDetection | None:
         """The cube face that is deliberately shown, or None: the largest of the faces whose
-        normal is within ``max_face_angle_deg`` of the line of sight.
+        normal is within ``max_face_angle_deg`` of the line of sight and ``max_face_tilt_deg`` of
+        level.
 
         Faces of one cube lie at about the same distance, so the one that looks largest is the one
         seen most squarely; the angle rule on top keeps a face seen obliquely (the top of a cube
         on the floor, or a carried cube's) from counting when the face meant is hidden.
         """
         limit = math.radians(self.config.max_face_angle_deg)
-        shown = [d for d in self.cube_faces(detections) if d.view_angle <= limit]
+        # The normal's height in base_link: a face turned towards the robot is about level.
+        up = self._base_from_camera[2, :3]
+        level = math.sin(math.radians(self.config.max_face_tilt_deg))
+        shown = [
+            d for d in self.cube_faces(detections)
+            if d.view_angle <= limit and abs(float(up @ d.normal)) <= level
+        ]
         if not shown:
             return None
         return max(shown, key=lambda d: (d.area_px, -d.reprojection_error))

@@ -748,6 +748,16 @@ class TeachingSession:
             path = fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion)
         what = _SOURCE_NAMES[source]
         cfg = self.config
+        ends = trim_closing_overshoot(path, cfg.close_loop_distance_m)
+        if is_open_curve(ends, cfg.lines.open_distance_m):
+            # Closing the gap with a straight line would make up a border nobody walked (and may
+            # put the keep-off point on the wrong side of it): an area must be walked round.
+            gap = float(np.hypot(*(ends[-1] - ends[0])))
+            return (
+                f"{what}: the recording ended {gap:.2f} m from where it began, not back at the "
+                f"start (at least {cfg.lines.open_distance_m:g} m is an open line, and teaching lines "
+                "is off); walk on round the area to the start before showing red"
+            )
         try:
             return extract_polygon(
                 path,
