@@ -123,6 +123,8 @@ class FusionConfig:
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner
     # while the robot turns after it from where it stopped draws 1.8-2.4.
     max_arc_ratio: float = 1.5
+    # Where the robot's path runs within this of the fused path the two are averaged (0: off).
+    blend_m: float = 0.0
     search_m: float = 1.0
     # The trail observed during the turn is cut, less this fraction of the turn at either end.
     turn_trim: float = 0.05
@@ -130,7 +132,7 @@ class FusionConfig:
     end_snap_m: float = 0.3
 
     def __post_init__(self) -> None:
-        _check_positive(self, allow_zero=("turn_trim",))
+        _check_positive(self, allow_zero=("turn_trim", "blend_m"))
         if not 0.0 <= self.turn_trim < 0.5:
             raise ConfigError(f"FusionConfig.turn_trim: expected a fraction in [0, 0.5), got {self.turn_trim!r}")
         for name in ("min_in_place_fraction", "min_sweep_fraction"):

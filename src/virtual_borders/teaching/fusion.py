@@ -150,7 +150,34 @@ def fuse_border_path(
     tr = np.asarray(track, dtype=np.float64).reshape(-1, 4)
     swings = find_swings(p, tt, tr, cfg)
     fused = _cut_swings(p, swings, cfg) if swings else p.copy()
-    return _end_where_the_robot_stopped(fused, tr, cfg)
+    fused = _end_where_the_robot_stopped(fused, tr, cfg)
+    return _blend_with_track(fused, tr[:, 1:3], cfg.blend_m) if cfg.blend_m > 0 else fused
+
+
+def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float) -> FloatArray:
+    """Where the robot's path runs along the fused path (within ``blend_m``), the two are two
+    observations of one line: the cube's, with the person's hand wandering, and the robot's,
+    which follows the cube with a lag that smooths that wander out. Each point moves towards the
+    nearest point of the robot's path by half the gap, tapering to nothing at ``blend_m``, so the
+    corners where the two part (a follower cutting a walked corner) stay the trail's."""
+    if len(track) < 2 or len(path) == 0:
+        return path
+    a, b = track[:-1], track[1:]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
+    out = path.copy()
+    chunk = max(1, 2_000_000 // max(len(a), 1))
+    for lo in range(0, len(path), chunk):
+        p = path[lo : lo + chunk]
+        f = np.clip(np.einsum("nmj,mj->nm", p[:, None, :] - a[None, :, :], ab) / den, 0.0, 1.0)
+        q = a[None, :, :] + f[:, :, None] * ab[None, :, :]
+        d = np.hypot(q[:, :, 0] - p[:, None, 0], q[:, :, 1] - p[:, None, 1])
+        k = np.argmin(d, axis=1)
+        rows = np.arange(len(p))
+        near, dist = q[rows, k], d[rows, k]
+        w = 0.5 * np.clip(1.0 - dist / blend_m, 0.0, 1.0)
+        out[lo : lo + chunk] = p + w[:, None] * (near - p)
+    return out
 
 
 def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
