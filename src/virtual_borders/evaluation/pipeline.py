@@ -192,6 +192,7 @@ def evaluate(
         extra_wall += clock() - t3
 
     simulated = sum(r.sim_time_s for r in records if math.isfinite(r.sim_time_s))
+    cpu = sum(r.cpu_time_s for r in records if math.isfinite(r.cpu_time_s))
     run: dict[str, Any] = {
         "command": options.command,
         "main_wall_time_s": round(main_wall, 1),
@@ -203,7 +204,15 @@ def evaluate(
         "interface": str(options.overrides.get("interface", "markers")),
         "teacher_styles": [s.value for s in options.styles],
         "simulated_s": round(simulated, 1),
+        # Per worker: simulated seconds over the wall seconds of the trials in their own worker
+        # processes (each from reading its scenario to its scored record, trials.run_task).
         "real_time_factor": round(real_time_factor(records), 2),
+        # The same over the trials' CPU seconds: the cost of the work without the machine's load.
+        "real_time_factor_cpu": round(simulated / cpu, 2) if cpu > 0 else None,
+        # Simulated seconds over the main trials' wall time times the workers: with the workers'
+        # start-up and their idle time at the end.
+        "real_time_factor_pool": (round(simulated / (main_wall * min(workers, len(tasks))), 2)
+                                  if main_wall > 0 and tasks else None),
         "environment": _environment(),
     }
     files: dict[str, Path] = {}

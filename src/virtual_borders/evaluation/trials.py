@@ -162,6 +162,7 @@ class TrialRecord:
     cause: str = "done"
     floor: MethodScore | None = None
     real_time_factor: float = math.nan
+    cpu_time_s: float = math.nan
 
     def score(self, method: Method) -> MethodScore:
         for s in self.scores:
@@ -251,11 +252,15 @@ def floor_trail(result: Any) -> FloatArray:
     keep = (cube[:, 3] > 0.5) & np.isfinite(cube[:, 1]) & np.isfinite(cube[:, 2])
     on_border = nearest_on_polygon(cube[:, 1:3], np.asarray(result.scenario.border, dtype=np.float64))
     out = []
-    for k in np.nonzero(keep)[0]:
-        t = Pose2D(float(true[k, 1]), float(true[k, 2]), float(true[k, 3]))
-        e = Pose2D(float(est[k, 1]), float(est[k, 2]), float(est[k, 3]))
-        err = e.compose(t.inverse())
-        out.append(err.transform_points(on_border[k].reshape(1, 2))[0])
+    rows = np.nonzero(keep)[0]
+    # Python floats, one frame at a time: Pose2D.transform_points's arithmetic without a numpy
+    # array per point (thousands of frames per trial).
+    for (tx, ty, tth), (ex, ey, eth), (px, py) in zip(
+        true[rows, 1:4].tolist(), est[rows, 1:4].tolist(), on_border[rows].tolist()
+    ):
+        err = Pose2D(ex, ey, eth).compose(Pose2D(tx, ty, tth).inverse())
+        c, s = math.cos(err.theta), math.sin(err.theta)
+        out.append((err.x + c * px - s * py, err.y + s * px + c * py))
     return np.asarray(out, dtype=np.float64).reshape(-1, 2)
 
 
@@ -364,16 +369,28 @@ def failed_record(task: TrialTask, reason: str, wall_time_s: float = 0.0) -> Tri
 
 def run_task(task: TrialTask) -> TrialRecord:
     """Run one task in this process. Never raises for a trial's own failure: a scenario the
-    simulator rejects or an exception in the run becomes a failed record naming the error."""
+    simulator rejects or an exception in the run becomes a failed record naming the error.
+
+    The record's ``wall_time_s`` is the whole task in this process, from reading the scenario
+    to the scored record (the simulation, building its world, scoring every method and the
+    floor), on the wall clock; ``cpu_time_s`` the same span in this process's CPU time (what
+    the work costs, whatever else the machine runs); ``real_time_factor`` simulated seconds over
+    that wall time. A worker process's start-up is not in it (``evaluate`` reports the pool's
+    figure beside it)."""
+    import dataclasses
+
     from ..sim.runner import run_scenario
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         scenario = task.map.scenario(task.trial, task.overrides)
         result = run_scenario(scenario)
-        return score_result(result, task)
+        rec = score_result(result, task)
     except Exception as exc:  # a crashed trial is a failed trial, shown with its reason
-        return failed_record(task, f"error: {type(exc).__name__}: {exc}", time.perf_counter() - t0)
+        rec = failed_record(task, f"error: {type(exc).__name__}: {exc}")
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    rtf = rec.sim_time_s / wall if wall > 0 and math.isfinite(rec.sim_time_s) else math.nan
+    return dataclasses.replace(rec, wall_time_s=wall, cpu_time_s=cpu, real_time_factor=rtf)
 
 
 def _init_worker() -> None:

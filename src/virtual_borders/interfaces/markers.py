@@ -11,8 +11,9 @@ mount becomes the target on the floor.
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = [
 ]
 
 _EVENTS = (EventKind.GUIDE, EventKind.RECORD, EventKind.FINISH)
+_NEXT = np.array([1, 2, 3, 0])
 
 
 def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
@@ -47,25 +49,38 @@ def aruco_dictionary(name: str) -> cv2.aruco.Dictionary:
 
 
 @dataclass(frozen=True, eq=False)
+class _SquareModel:
+    """What reprojecting a marker needs: its corners (4, 3) in its own frame, the camera matrix
+    and the distortion coefficients."""
+
+    object_points: FloatArray
+    camera_matrix: FloatArray
+    dist_coeffs: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
 class MarkerDetection:
     """One detected marker: ``corners`` (4, 2) px in ArUco's order (top-left, top-right,
     bottom-right, bottom-left of the marker); ``rvec``, ``tvec`` (3,) its pose in the camera optical
-    frame (tvec: the marker centre, metres); ``reprojection_error`` RMS px; ``area_px`` the image
-    area of the quadrilateral, px²."""
+    frame (tvec: the marker centre, metres); ``area_px`` the image area of the quadrilateral, px²;
+    ``normal`` (3,) the marker's outward normal in the optical frame (its z axis, read-only);
+    ``model`` the marker's square and the camera, for ``reprojection_error``."""
 
     marker_id: int
     corners: FloatArray
     rvec: FloatArray
     tvec: FloatArray
-    reprojection_error: float
     area_px: float
+    normal: FloatArray
+    model: _SquareModel = field(repr=False)
 
-    @property
-    def normal(self) -> FloatArray:
-        """The marker's outward normal (3,) in the optical frame (its z axis)."""
-        r, _ = cv2.Rodrigues(self.rvec)
-        out: FloatArray = r[:, 2].copy()
-        return out
+    @functools.cached_property
+    def reprojection_error(self) -> float:
+        """RMS distance (px) between the detected corners and the corners reprojected from the
+        pose. Computed when first asked for: the face choice needs it only when areas tie."""
+        m = self.model
+        proj, _ = cv2.projectPoints(m.object_points, self.rvec, self.tvec, m.camera_matrix, m.dist_coeffs)
+        return float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - self.corners) ** 2, axis=1))))
 
     @property
     def distance(self) -> float:
@@ -79,6 +94,15 @@ class MarkerDetection:
         tilt about the line of sight, so this angle is the same for either solution."""
         ray = -self.tvec / max(float(np.linalg.norm(self.tvec)), 1e-12)
         return float(math.acos(max(-1.0, min(1.0, float(np.dot(self.normal, ray))))))
+
+
+def _largest(detections: list[MarkerDetection]) -> MarkerDetection:
+    """The detection of the largest area, the smaller reprojection error breaking a tie, the
+    first of equals (what ``max`` by ``(area_px, -reprojection_error)`` gives, without computing
+    an error unless areas tie)."""
+    best = max(d.area_px for d in detections)
+    tied = [d for d in detections if d.area_px == best]
+    return tied[0] if len(tied) == 1 else max(tied, key=lambda d: -d.reprojection_error)
 
 
 class MarkerInterface:
@@ -101,6 +125,7 @@ class MarkerInterface:
         self._object_points = square_corners(self.config.marker_length_m)
         self._camera_matrix = intrinsics.matrix
         self._dist = intrinsics.dist_coeffs
+        self._model = _SquareModel(self._object_points, self._camera_matrix, self._dist)
         self._events = dict(zip(self.config.ids, _EVENTS))
         self._base_from_camera = mount.base_from_camera()
         self.active_id: int | None = None
@@ -141,18 +166,21 @@ class MarkerInterface:
             )
             if not ok:
                 continue
-            proj, _ = cv2.projectPoints(self._object_points, rvec, tvec, self._camera_matrix, self._dist)
-            err = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - img_pts) ** 2, axis=1))))
             x, y = img_pts[:, 0], img_pts[:, 1]
-            area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)))
+            # Shoelace; _NEXT is np.roll(., -1) without its overhead.
+            area = 0.5 * abs(float(np.dot(x, y[_NEXT]) - np.dot(x[_NEXT], y)))
+            rot, _ = cv2.Rodrigues(rvec)
+            normal = rot[:, 2].copy()
+            normal.setflags(write=False)  # kept with the detection: nobody may change it
             out.append(
                 MarkerDetection(
                     int(i),
                     img_pts,
                     np.asarray(rvec, dtype=np.float64).reshape(3),
                     np.asarray(tvec, dtype=np.float64).reshape(3),
-                    err,
                     area,
+                    normal,
+                    self._model,
                 )
             )
         return out
@@ -169,7 +197,7 @@ class MarkerInterface:
         shown = [d for d in self.cube_faces(detections) if d.view_angle <= limit]
         if not shown:
             return None
-        return max(shown, key=lambda d: (d.area_px, -d.reprojection_error))
+        return _largest(shown)
 
     def cube_faces(self, detections: list[MarkerDetection]) -> list[MarkerDetection]:
         """The detections of the cube's own ids."""
@@ -180,7 +208,7 @@ class MarkerInterface:
         mine = self.cube_faces(detections)
         if not mine:
             return None
-        return max(mine, key=lambda d: (d.area_px, -d.reprojection_error))
+        return _largest(mine)
 
     def target_from(self, detection: MarkerDetection) -> Target:
         """The cube centre: the face centre pushed half the cube size into the cube along the

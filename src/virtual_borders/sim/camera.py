@@ -233,25 +233,66 @@ def build_floor_texture(
 class Occluder:
     """The prior's occupied cells as blocks ``height_m`` tall: ``blocked`` tells which lines of
     sight pass through one of them below its top. Rays are sampled every half cell, all at once
-    (a few thousand cell look-ups per frame)."""
+    (a few thousand cell look-ups per frame).
+
+    Most lines of sight cross no occupied cell at all (the cube is shown in the open): a summed
+    count of the occupied cells answers "is any occupied cell in this box?" in O(1), so only the
+    rays whose bounding box holds one are sampled. The answer is the same as sampling every ray.
+    """
 
     def __init__(self, prior: OccupancyGrid, height_m: float) -> None:
         self.prior = prior
         self.height_m = float(height_m)
         self._occupied = np.asarray(prior.data) >= OCCUPIED_THRESHOLD
         self._step = 0.5 * prior.resolution
+        # _count[r, c]: occupied cells in rows < r and columns < c.
+        count = np.zeros((prior.height + 1, prior.width + 1), dtype=np.int64)
+        count[1:, 1:] = np.cumsum(np.cumsum(self._occupied, axis=0, dtype=np.int64), axis=1)
+        self._count = count
+
+    def _may_block(self, uv_lo: tuple[float, float], uv_hi: tuple[float, float]) -> bool:
+        """Whether an occupied cell lies in the box [uv_lo, uv_hi] of continuous cell
+        coordinates, grown by one cell (which covers the rounding of the sampled points)."""
+        h, w = self._occupied.shape
+        c0 = min(max(math.floor(uv_lo[0]) - 1, 0), w)
+        r0 = min(max(math.floor(uv_lo[1]) - 1, 0), h)
+        c1 = min(max(math.floor(uv_hi[0]) + 2, 0), w)
+        r1 = min(max(math.floor(uv_hi[1]) + 2, 0), h)
+        if c1 <= c0 or r1 <= r0:
+            return False
+        k = self._count
+        return bool(k[r1, c1] - k[r0, c1] - k[r1, c0] + k[r0, c0] > 0)
 
     def blocked(self, origin: FloatArray, points: FloatArray) -> NDArray[np.bool_]:
         """For each point (N, 3) map frame: whether the segment from ``origin`` (3,) to it crosses
         an occupied block. The last half cell before the point is not sampled (the point's own
         cell, e.g. where the cube stands next to a wall)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.zeros(len(pts), dtype=bool)
         if self.height_m <= 0 or len(pts) == 0:
-            return np.zeros(len(pts), dtype=bool)
+            return out
         o = np.asarray(origin, dtype=np.float64).reshape(3)
+        # The samples lie on the segments: between their two ends in cell coordinates and in
+        # height. Rays without an occupied cell in that box (or above the blocks) are clear.
+        uv_o = self.prior.grid_from_world(o[:2].reshape(1, 2))
+        uv_p = self.prior.grid_from_world(pts[:, :2])
+        lo = np.minimum(uv_o, uv_p)
+        hi = np.maximum(uv_o, uv_p)
+        low_enough = np.minimum(pts[:, 2], o[2]) < self.height_m + 1e-6
+        box_lo, box_hi = lo.min(axis=0), hi.max(axis=0)
+        if not low_enough.any() or not self._may_block((box_lo[0], box_lo[1]), (box_hi[0], box_hi[1])):
+            return out  # one box around them all: the common case, in the open
+        near = low_enough & np.array([self._may_block((a[0], a[1]), (b[0], b[1])) for a, b in zip(lo, hi)])
+        if not near.any():
+            return out
         d = pts - o
         horiz = np.hypot(d[:, 0], d[:, 1])
+        # The sample count depends on the longest ray of the call: kept, so that every ray is
+        # sampled exactly as when all are sampled together.
         n = max(2, math.ceil(float(horiz.max()) / self._step) + 1)
+        sel = np.nonzero(near)[0]
+        d = d[sel]
+        horiz = horiz[sel]
         frac = np.linspace(0.0, 1.0, n)
         # Stop half a cell short of each point (per point, as a fraction of its own segment).
         stop = np.clip(1.0 - self._step / np.maximum(horiz, 1e-9), 0.0, 1.0)
@@ -263,7 +304,8 @@ class Occluder:
         occ = np.zeros(len(cells), dtype=bool)
         c = cells[inside]
         occ[inside] = self._occupied[c[:, 1], c[:, 0]]
-        return np.asarray((occ.reshape(low.shape) & low).any(axis=1), dtype=bool)
+        out[sel] = (occ.reshape(low.shape) & low).any(axis=1)
+        return out
 
 
 class CameraRenderer:
@@ -315,6 +357,9 @@ class CameraRenderer:
         self._offset = config.lighting_offset_std * float(rng.standard_normal())
         self._t_last: float | None = None
         self.frames = 0
+        # The last pose's floor view (see _render_floor), keyed by the exact bytes of cam_from_map.
+        self._floor_key = b""
+        self._floor_view = np.zeros((0, 0), dtype=np.uint8)
 
     @staticmethod
     def _mip_levels(cv2: object, image: U8) -> list[U8]:
@@ -421,6 +466,23 @@ class CameraRenderer:
 
     def _render_floor(self, cv2: object, cam_from_map: FloatArray) -> U8:
         """Floor and wall at reduced size with lighting and vignetting, scaled up to full size."""
+        key = cam_from_map.tobytes()
+        if key != self._floor_key:
+            self._floor_key, self._floor_view = key, self._floor_view_at(cv2, cam_from_map)
+        cfg = self.config
+        small = cv2.convertScaleAbs(self._floor_view, alpha=self._gain, beta=self._offset)  # type: ignore[attr-defined]
+        if cfg.vignetting > 0:
+            cv2.multiply(small, self._vignette, small, scale=1.0 / 255.0)  # type: ignore[attr-defined]
+        if self._small == self._size:
+            return np.asarray(small, dtype=np.uint8)
+        if self._pyr_up:
+            return np.asarray(cv2.pyrUp(small), dtype=np.uint8)  # type: ignore[attr-defined]
+        frame = cv2.resize(small, self._size, interpolation=cv2.INTER_LINEAR)  # type: ignore[attr-defined]
+        return np.asarray(frame, dtype=np.uint8)
+
+    def _floor_view_at(self, cv2: object, cam_from_map: FloatArray) -> U8:
+        """The reduced floor and wall as seen from ``cam_from_map``, before the frame's lighting.
+        It depends on the pose only, so a robot standing still reuses it (``_render_floor``)."""
         cfg = self.config
         r = cam_from_map[:3, :3]
         tr = cam_from_map[:3, 3]
@@ -437,15 +499,7 @@ class CameraRenderer:
         if wall is not None:
             pts = wall @ self._to_small[:2, :2].T + self._to_small[:2, 2]
             cv2.fillConvexPoly(small, np.round(pts * 16).astype(np.int32), int(cfg.wall_gray), cv2.LINE_8, 4)  # type: ignore[attr-defined]
-        cv2.convertScaleAbs(small, small, alpha=self._gain, beta=self._offset)  # type: ignore[attr-defined]
-        if cfg.vignetting > 0:
-            cv2.multiply(small, self._vignette, small, scale=1.0 / 255.0)  # type: ignore[attr-defined]
-        if self._small == self._size:
-            return np.asarray(small, dtype=np.uint8)
-        if self._pyr_up:
-            return np.asarray(cv2.pyrUp(small), dtype=np.uint8)  # type: ignore[attr-defined]
-        frame = cv2.resize(small, self._size, interpolation=cv2.INTER_LINEAR)  # type: ignore[attr-defined]
-        return np.asarray(frame, dtype=np.uint8)
+        return np.asarray(small, dtype=np.uint8)
 
     def _wall_polygon(self, cam_from_map: FloatArray) -> FloatArray | None:
         """The image region (polygon, pixels) whose rays do not meet the floor within ``far_m``
@@ -481,16 +535,22 @@ class CameraRenderer:
         facing = np.einsum("ij,ij->i", normals, cam_pos - centres) > 0.0
         if not facing.any():
             return
+        corners_map: FloatArray | None = None
         if self.occluder is not None:
             # A face behind a wall or a cupboard (any corner's line of sight blocked) is not drawn.
             corners_map = self._corners[facing] @ r_cube.T + centre
             hidden = self.occluder.blocked(cam_pos, corners_map.reshape(-1, 3)).reshape(-1, 4).any(axis=1)
-            facing[np.nonzero(facing)[0][hidden]] = False
-            if not facing.any():
-                return
-        # Corners of the faces in view, in the optical frame: (F, 4, 3).
+            if hidden.any():
+                facing[np.nonzero(facing)[0][hidden]] = False
+                corners_map = None
+                if not facing.any():
+                    return
+        # Corners of the faces in view, in the optical frame: (F, 4, 3). With none hidden they
+        # are the corners just computed (the same faces, the same arithmetic).
         idx = np.nonzero(facing)[0]
-        corners_cam = (self._corners[idx] @ r_cube.T + centre) @ r.T + tr
+        if corners_map is None:
+            corners_map = self._corners[idx] @ r_cube.T + centre
+        corners_cam = corners_map @ r.T + tr
         dist = np.linalg.norm(centres[idx] - cam_pos, axis=1)
         w, h = self._size
         sw, sh = self._small

@@ -50,7 +50,7 @@ from .noise import Localizer, Odometry
 from .robot import DiffDriveRobot
 from .scenario import Scenario, marker_config
 from .teacher import Colour, TeacherPhase, ViewCone, make_teacher
-from .world import CollisionChecker, World, lab_world, map_world
+from .world import CollisionChecker, FreeCells, World, lab_world, map_world
 
 # Tolerance when comparing tick times with the camera and localizer schedules (s).
 _EPS = 1e-9
@@ -193,11 +193,7 @@ class SteppedSimulation:
         mcfg = self.marker_config
         ids = {Colour.GREEN: mcfg.green_id, Colour.BLUE: mcfg.blue_id, Colour.RED: mcfg.red_id}
         view = ViewCone.from_camera(sc.camera, self.cube.size_m, sc.teacher.view_margin_deg, sc.teacher.max_range_m)
-        prior = self.prior
-
-        def free_at(p: FloatArray) -> bool:
-            return bool(prior.values_at(p.reshape(1, 2), outside=100)[0] == 0)
-
+        free_at = FreeCells(self.prior)
         self.teacher = make_teacher(
             sc.teacher,
             sc.border,

@@ -40,6 +40,45 @@ def map_world(path: Path) -> World:
     return World(prior=load_map(path), name=path.stem, source=path)
 
 
+class PointCells:
+    """``OccupancyGrid.grid_from_world`` for one point at a time, on Python floats.
+
+    The simulator asks about single points every physics tick and several times per frame;
+    numpy's per-call overhead dwarfs the arithmetic there. These are the same IEEE double
+    operations in the same order as the grid's, so the cell coordinates are the same bits."""
+
+    def __init__(self, grid: OccupancyGrid) -> None:
+        o = grid.origin
+        self.width, self.height = grid.width, grid.height
+        self._ox, self._oy = float(o.x), float(o.y)
+        self._c, self._s = math.cos(o.theta), math.sin(o.theta)
+        self._res = float(grid.resolution)
+
+    def uv(self, x: float, y: float) -> tuple[float, float]:
+        """Continuous cell coordinates (u along columns, v along rows) of the map point (x, y)."""
+        dx, dy = float(x) - self._ox, float(y) - self._oy
+        return (self._c * dx + self._s * dy) / self._res, (-self._s * dx + self._c * dy) / self._res
+
+
+class FreeCells:
+    """Whether a map point lies on a free cell (value 0; off the map is not free): what
+    ``grid.values_at(p, outside=100) == 0`` says, one point (2,) at a time (``PointCells``)."""
+
+    def __init__(self, grid: OccupancyGrid) -> None:
+        self._cells = PointCells(grid)
+        # One byte per cell, row-major: indexing bytes is cheaper than indexing numpy.
+        self._free = np.ascontiguousarray(np.asarray(grid.data) == 0).tobytes()
+
+    def __call__(self, p: FloatArray) -> bool:
+        q = np.asarray(p, dtype=np.float64).reshape(2)
+        u, v = self._cells.uv(float(q[0]), float(q[1]))
+        if not (math.isfinite(u) and math.isfinite(v)):
+            return False  # values_at puts a NaN's cell off the map
+        ix, iy = math.floor(u), math.floor(v)
+        w, h = self._cells.width, self._cells.height
+        return 0 <= ix < w and 0 <= iy < h and self._free[iy * w + ix] != 0
+
+
 class CollisionChecker:
     """Whether a robot disc of ``radius`` metres overlaps an occupied cell (value >= 65).
 
@@ -58,6 +97,7 @@ class CollisionChecker:
         # Distance (cells) from each cell centre to the nearest occupied cell centre.
         self._dist = cv2.distanceTransform(free, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
         self._reach = math.ceil(self._radius / grid.resolution) + 1
+        self._cells = PointCells(grid)
 
     @property
     def radius(self) -> float:
@@ -67,17 +107,18 @@ class CollisionChecker:
         """True when the disc centred at (x, y) (map frame, m) overlaps an occupied cell. Off the
         map counts as free: nothing is known to be there."""
         g = self._grid
-        uv = g.grid_from_world(np.array([[x, y]]))[0]
+        uv = self._cells.uv(x, y)  # every physics tick: no numpy for one point
         ix, iy = math.floor(uv[0]), math.floor(uv[1])
-        if 0 <= ix < g.width and 0 <= iy < g.height:
+        w, h = self._cells.width, self._cells.height
+        if 0 <= ix < w and 0 <= iy < h:
             # The query lies within half a diagonal of its cell's centre, and the nearest
             # occupied square within half a diagonal of that cell's centre: a lower bound.
             far = float(self._dist[iy, ix]) - math.sqrt(2.0)
             if far * g.resolution > self._radius:
                 return False
         r = self._reach
-        x0, x1 = max(0, ix - r), min(g.width, ix + r + 1)
-        y0, y1 = max(0, iy - r), min(g.height, iy + r + 1)
+        x0, x1 = max(0, ix - r), min(w, ix + r + 1)
+        y0, y1 = max(0, iy - r), min(h, iy + r + 1)
         if x0 >= x1 or y0 >= y1:
             return False
         block = self._occupied[y0:y1, x0:x1]
