@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from ..core.border import Border
 from ..core.camera import CameraIntrinsics, CameraMount
 from ..core.fusion import apply_border
-from ..core.geometry import FloatArray, Pose2D
+from ..core.geometry import Pose2D
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..core.kinds.split import make_split
