@@ -252,3 +252,38 @@ def test_oblique_red_face_does_not_end_a_recording(frames: dict[str, np.ndarray]
 def test_face_angle_limit_is_validated() -> None:
     with pytest.raises(ConfigError, match="max_face_angle_deg"):
         MarkerConfig(max_face_angle_deg=95.0)
+
+
+def test_reprojection_error_and_normal_are_the_poses_own() -> None:
+    """The detection's derived figures (computed once, the error only when asked for) are those
+    of its pose: the error reprojects the square through the camera, the normal is the
+    rotation's z axis, and neither can be changed through the detection."""
+    img = np.asarray(cv2.imread(str(DATA / "singlemarkersoriginal.jpg")), dtype=np.uint8)
+    iface = _iface(dictionary="DICT_6X6_250", green_id=40, blue_id=98, red_id=62)
+    for d in iface.detect(img):
+        obj = np.array([[-1, 1, 0], [1, 1, 0], [1, -1, 0], [-1, -1, 0]]) * (iface.config.marker_length_m / 2)
+        proj, _ = cv2.projectPoints(obj, d.rvec, d.tvec, INTR.matrix, INTR.dist_coeffs)
+        want = float(np.sqrt(np.mean(np.sum((proj.reshape(4, 2) - d.corners) ** 2, axis=1))))
+        assert d.reprojection_error == pytest.approx(want, rel=1e-12)
+        assert np.allclose(d.normal, cv2.Rodrigues(d.rvec)[0][:, 2])
+        with pytest.raises(ValueError):
+            d.normal[0] = 0.0
+
+
+def test_an_area_tie_is_broken_by_the_smaller_reprojection_error() -> None:
+    import dataclasses
+
+    img = np.asarray(cv2.imread(str(DATA / "singlemarkersoriginal.jpg")), dtype=np.uint8)
+    iface = _iface(dictionary="DICT_6X6_250", green_id=40, blue_id=98, red_id=62)
+    faces = iface.cube_faces(iface.detect(img))
+    assert len(faces) == 3
+    # All three the same size; their poses nudged so that their errors differ.
+    area = max(d.area_px for d in faces)
+    tied = [dataclasses.replace(d, area_px=area, rvec=d.rvec + 0.01 * k) for k, d in enumerate(faces)]
+    best = min(tied, key=lambda d: d.reprojection_error)
+    assert len({round(d.reprojection_error, 9) for d in tied}) == 3
+    assert iface.largest_face(tied) is best
+    assert iface.largest_face(list(reversed(tied))) is best
+    # Without a tie the largest wins, whatever its error.
+    bigger = dataclasses.replace(tied[0], area_px=area + 1.0)
+    assert iface.largest_face([*tied[1:], bigger]) is bigger

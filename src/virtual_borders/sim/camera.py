@@ -33,6 +33,7 @@ from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
 from ..core.metrics import OCCUPIED_THRESHOLD
 from ..errors import ConfigError
+from .world import PointCells
 
 if TYPE_CHECKING:
     from ..interfaces.cube import CubeLayout
@@ -245,6 +246,7 @@ class Occluder:
         self.height_m = float(height_m)
         self._occupied = np.asarray(prior.data) >= OCCUPIED_THRESHOLD
         self._step = 0.5 * prior.resolution
+        self._cells = PointCells(prior)
         # _count[r, c]: occupied cells in rows < r and columns < c.
         count = np.zeros((prior.height + 1, prior.width + 1), dtype=np.int64)
         count[1:, 1:] = np.cumsum(np.cumsum(self._occupied, axis=0, dtype=np.int64), axis=1)
@@ -274,15 +276,19 @@ class Occluder:
         o = np.asarray(origin, dtype=np.float64).reshape(3)
         # The samples lie on the segments: between their two ends in cell coordinates and in
         # height. Rays without an occupied cell in that box (or above the blocks) are clear.
-        uv_o = self.prior.grid_from_world(o[:2].reshape(1, 2))
-        uv_p = self.prior.grid_from_world(pts[:, :2])
-        lo = np.minimum(uv_o, uv_p)
-        hi = np.maximum(uv_o, uv_p)
-        low_enough = np.minimum(pts[:, 2], o[2]) < self.height_m + 1e-6
-        box_lo, box_hi = lo.min(axis=0), hi.max(axis=0)
-        if not low_enough.any() or not self._may_block((box_lo[0], box_lo[1]), (box_hi[0], box_hi[1])):
+        # A dozen points per call: Python floats cost less than numpy's calls here.
+        top = self.height_m + 1e-6
+        ou, ov = self._cells.uv(float(o[0]), float(o[1]))
+        boxes = []
+        for x, y, z in pts.tolist():
+            u, v = self._cells.uv(x, y)
+            boxes.append(((min(ou, u), min(ov, v)), (max(ou, u), max(ov, v)), min(z, float(o[2])) < top))
+        if not any(b[2] for b in boxes) or not self._may_block(
+            (min(b[0][0] for b in boxes), min(b[0][1] for b in boxes)),
+            (max(b[1][0] for b in boxes), max(b[1][1] for b in boxes)),
+        ):
             return out  # one box around them all: the common case, in the open
-        near = low_enough & np.array([self._may_block((a[0], a[1]), (b[0], b[1])) for a, b in zip(lo, hi)])
+        near = np.array([low and self._may_block(lo, hi) for lo, hi, low in boxes], dtype=bool)
         if not near.any():
             return out
         d = pts - o
