@@ -142,6 +142,7 @@ def test_the_floor_view_of_a_robot_standing_still_is_the_one_rendered_afresh() -
     poses = [Pose2D(1.0, 2.0, 0.1), Pose2D(1.0, 2.0, 0.1), Pose2D(1.0, 2.0, 0.1), Pose2D(1.2, 2.0, 0.1),
              Pose2D(1.2, 2.0, 0.1)]
     fresh = CameraRenderer(config, floor, cube, fresh_rng, Occluder(grid, 0.5))
+    previous: np.ndarray | None = None
     for k, pose in enumerate(poses):
         t = k / 15.0
         cube_pose = CubePose(pose.x + 0.9, pose.y, 0.05)
@@ -151,5 +152,5 @@ def test_the_floor_view_of_a_robot_standing_still_is_the_one_rendered_afresh() -
         assert np.array_equal(a, b)
         # The lighting changes from frame to frame; only the view of the floor is reused.
         if k in (1, 2):
-            assert not np.array_equal(a, previous)
+            assert previous is not None and not np.array_equal(a, previous)
         previous = a
