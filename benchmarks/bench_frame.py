@@ -10,7 +10,13 @@ person carrying it would), times per frame:
   ours, full frame  the same with ROI tracking off.
 Medians, with the headroom at 30 Hz (33.3 ms per frame). Target: ours <= 5 ms (>= 6x headroom).
 
-Run: .venv/bin/python benchmarks/bench_frame.py [--frames 300] [--quick]
+Then the same under the evaluation's conditions: evaluation trials run in the simulator (the
+lab, its floor texture, lighting, pixel noise, occlusion by the map's furniture on, the teacher
+style's own cube handling), every camera frame timed as it happens: the bare full-frame
+``detectMarkers`` on it (the baseline), ``TeachingSession.step`` on it (ours: perception and the
+step), and, for the simulator's side, rendering it (the teacher's move included).
+
+Run: .venv/bin/python benchmarks/bench_frame.py [--frames 300] [--quick] [--trials border_04m:novice:1 ...]
 """
 
 from __future__ import annotations
@@ -105,10 +111,60 @@ class Variant:
             raise SystemExit(f"bench: the session left RECORD at frame {k}: {res.events}")
 
 
+def evaluation_frames(spec: str) -> tuple[list[float], list[float], list[float], str]:
+    """One evaluation trial (``map:style:trial``) driven frame by frame as ``sim.runner`` drives
+    it (the loop ``sim.stepper`` documents); per frame the milliseconds of the bare
+    ``detectMarkers`` (full frame), of ``TeachingSession.step`` and of rendering the frame."""
+    from virtual_borders.evaluation.dataset import load_dataset
+    from virtual_borders.interfaces.registry import InterfaceContext
+    from virtual_borders.sim.stepper import SteppedSimulation
+
+    name, style, trial = spec.split(":")
+    dataset = {m.name: m for m in load_dataset()}
+    scenario = dataset[name].scenario(int(trial), {"teacher": {"style": style}})
+    sim = SteppedSimulation(scenario)
+    context = InterfaceContext(sim.intrinsics, sim.mount, markers=sim.marker_config, seed=sim.seed)
+    iface = sim.interface_spec.factory(context)
+    session = TeachingSession(iface, sim.mount, scenario.teaching, prior=sim.prior)
+    detector = MarkerInterface(sim.intrinsics, sim.mount, sim.marker_config).detector
+    base_ms: list[float] = []
+    ours_ms: list[float] = []
+    render_ms: list[float] = []
+    v = w = 0.0
+    cmd_t = -math.inf
+    while sim.t < scenario.time_limit_s:
+        if sim.camera_due():
+            t0 = time.perf_counter()
+            frame = sim.frame()
+            t1 = time.perf_counter()
+            step = session.step(sim.t, frame.estimate, frame.observation)
+            t2 = time.perf_counter()
+            detector.detectMarkers(frame.rendered_image)
+            t3 = time.perf_counter()
+            render_ms.append(1e3 * (t1 - t0))
+            ours_ms.append(1e3 * (t2 - t1))
+            base_ms.append(1e3 * (t3 - t2))
+            v, w, cmd_t = step.command.v, step.command.omega, sim.t
+            if session.outcome is not None:
+                break
+        if sim.tick(v, w, sim.fresh(cmd_t)) is not None:
+            break
+    end = "no end" if session.outcome is None else session.outcome.kind.value
+    occlusion = scenario.camera.occlusion_height_m
+    return base_ms, ours_ms, render_ms, f"{len(ours_ms)} frames, {end}, occlusion {occlusion} m"
+
+
+def _pct(values: list[float], q: float) -> float:
+    return float(np.percentile(np.asarray(values), q))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=300, help="timed frames per variant")
-    ap.add_argument("--quick", action="store_true", help="60 frames only")
+    ap.add_argument("--quick", action="store_true", help="60 frames only, one evaluation trial")
+    ap.add_argument("--trials", nargs="*", default=None, metavar="MAP:STYLE:TRIAL",
+                    help="evaluation trials to time frame by frame (default: border_04m and border_09m, "
+                    "walk and novice; none: skip)")
     args = ap.parse_args()
     repeat = 60 if args.quick else args.frames
     cv2.setRNGSeed(0)
@@ -150,6 +206,25 @@ def main() -> int:
         f"target: median <= {TARGET_MS:g} ms per frame (>= {FRAME_BUDGET_MS / TARGET_MS:.1f}x headroom): {verdict} "
         f"(worst median {worst:.2f} ms)"
     )
+    specs = args.trials
+    if specs is None:
+        specs = ["border_04m:novice:1"] if args.quick else [
+            "border_04m:walk:1", "border_04m:novice:1", "border_09m:walk:2", "border_09m:novice:2"]
+    if specs:
+        cv2.setNumThreads(1)  # as in an evaluation worker
+        print("\nunder the evaluation's conditions (simulated trials, occlusion on, 1 OpenCV thread), "
+              "per camera frame:")
+        print(f"{'trial':<22}{'detectMarkers':>15}{'ours':>16}{'ours p90':>11}{'render':>10}   frames")
+        worst_eval = 0.0
+        for spec in specs:
+            base_ms, ours_ms, render_ms, what = evaluation_frames(spec)
+            b, o = statistics.median(base_ms), statistics.median(ours_ms)
+            worst_eval = max(worst_eval, o)
+            print(f"{spec:<22}{b:>12.2f} ms{o:>9.2f} ms ({o / b:4.2f}x){_pct(ours_ms, 90):>8.2f} ms"
+                  f"{statistics.median(render_ms):>7.2f} ms   {what}")
+        verdict = "met" if worst_eval <= TARGET_MS else "NOT met"
+        print(f"target under evaluation conditions: median <= {TARGET_MS:g} ms per frame: {verdict} "
+              f"(worst median {worst_eval:.2f} ms)")
     return 0
 
 

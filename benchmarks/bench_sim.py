@@ -7,6 +7,15 @@ rates of the parts measured in the same run: rendering, the session step (ArUco 
 estimation, state machine, controller), and bare marker detection on frames from the same run.
 
     .venv/bin/python benchmarks/bench_sim.py [--runs 3]
+
+With ``--evaluation`` it times evaluation trials instead, as an evaluation worker runs them
+(``evaluation.trials.run_task`` in this process, OpenCV on one thread): the lab with occlusion
+on, the teacher styles, every method and the localization floor scored. It prints the
+real-time factor the evaluation reports per worker (simulated seconds over the trials' wall
+seconds, each trial from reading its scenario to its scored record) and the same over their
+CPU seconds (the cost of the work, whatever else the machine runs), with the load average.
+
+    .venv/bin/python benchmarks/bench_sim.py --evaluation [--maps 4 8 12] [--styles walk guide novice]
 """
 
 from __future__ import annotations
@@ -56,11 +65,45 @@ def _detection_fps(result: object, frames: int = 300) -> float:
     return len(images) / (time.perf_counter() - t0)
 
 
+def evaluation_trials(maps: list[str], styles: list[str], trial: int) -> int:
+    """The evaluation's per-worker real-time factor over the chosen trials (see the docstring)."""
+    import math
+    import os
+
+    from virtual_borders.evaluation.dataset import load_dataset
+    from virtual_borders.evaluation.pipeline import select_maps
+    from virtual_borders.evaluation.trials import TrialTask, run_task
+
+    chosen = select_maps(load_dataset(), maps)
+    load0 = os.getloadavg()[0]
+    sim = wall = cpu = 0.0
+    for m in chosen:
+        for style in styles:
+            rec = run_task(TrialTask("main", style, m, trial, {"teacher": {"style": style}}))
+            print(f"  {m.name} {style:<7} trial {trial}: {rec.cause:<15} {rec.sim_time_s:6.1f} s simulated in "
+                  f"{rec.wall_time_s:5.2f} s wall / {rec.cpu_time_s:5.2f} s CPU ({rec.real_time_factor:5.1f}x)",
+                  flush=True)
+            if math.isfinite(rec.sim_time_s):
+                sim, wall, cpu = sim + rec.sim_time_s, wall + rec.wall_time_s, cpu + rec.cpu_time_s
+    rtf, rtf_cpu = sim / wall, sim / cpu
+    print(f"evaluation trials: {sim:.0f} s simulated; per worker {rtf:.1f}x real time (wall), {rtf_cpu:.1f}x "
+          f"(CPU); target >= {TARGET_RTF:g}x ({rtf / TARGET_RTF:.2f} of target by wall); load average "
+          f"{load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--evaluation", action="store_true", help="time evaluation trials instead of the demo")
+    parser.add_argument("--maps", nargs="+", default=["4", "8", "12"], help="with --evaluation: borders")
+    parser.add_argument("--styles", nargs="+", default=["walk", "guide", "novice"],
+                        help="with --evaluation: teacher styles")
+    parser.add_argument("--trial", type=int, default=1, help="with --evaluation: which trial of each border")
     args = parser.parse_args()
     cv2.setNumThreads(1)
+    if args.evaluation:
+        return evaluation_trials(args.maps, args.styles, args.trial)
     scenario = demo_scenario()
     results = [run_scenario(scenario) for _ in range(max(1, args.runs))]
     r = results[0]
