@@ -351,6 +351,8 @@ class CameraRenderer:
         self._corners = np.array([face_corners(f, cube.size_m) for f in cube.faces])  # (F, 4, 3)
         self._normals = np.array([np.asarray(f.normal, dtype=np.float64) for f in cube.faces])
         self._mips = [self._mip_levels(cv2, f.image) for f in cube.faces]
+        self._mip_corners = [[self._level_corners(levels[0].shape[0], k) for k in range(len(levels))]
+                             for levels in self._mips]
         self._black = config.marker_black
         self._white = config.marker_white
         # Vignetting is applied to the reduced floor (4x fewer pixels) and, per face, at its centre.
@@ -373,6 +375,14 @@ class CameraRenderer:
         while levels[-1].shape[0] > 12:
             levels.append(cv2.pyrDown(levels[-1]))  # type: ignore[attr-defined]
         return levels
+
+    @staticmethod
+    def _level_corners(s0: int, k: int) -> NDArray[np.float32]:
+        """The outer corners (4, 2) of a face image S = ``s0`` px wide in mip level ``k``'s pixels.
+        pyrDown keeps pixel centres at 2x: level k pixel i sits at level 0 pixel i * 2^k, so the
+        face's outer edges (-0.5 and S - 0.5 at level 0) scale by 2^-k exactly."""
+        a, b = -0.5 / 2**k, (s0 - 0.5) / 2**k
+        return np.array([[a, a], [b, a], [b, b], [a, b]], np.float32)
 
     @staticmethod
     def _noise_bank(rng: np.random.Generator, std: float, shape: tuple[int, int]) -> list[tuple[U8, U8]]:
@@ -566,10 +576,11 @@ class CameraRenderer:
             if float(cc[:, 2].min()) < 0.05:
                 continue
             pix = self.intrinsics.project(cc)
-            x0 = max(0, math.floor(float(pix[:, 0].min())))
-            y0 = max(0, math.floor(float(pix[:, 1].min())))
-            x1 = min(w, math.ceil(float(pix[:, 0].max())) + 1)
-            y1 = min(h, math.ceil(float(pix[:, 1].max())) + 1)
+            (u0, v0), (u1, v1) = pix.min(axis=0).tolist(), pix.max(axis=0).tolist()
+            x0 = max(0, math.floor(u0))
+            y0 = max(0, math.floor(v0))
+            x1 = min(w, math.ceil(u1) + 1)
+            y1 = min(h, math.ceil(v1) + 1)
             if x1 <= x0 or y1 <= y0:
                 continue
             edges = pix[[1, 2, 3, 0]] - pix
@@ -580,11 +591,7 @@ class CameraRenderer:
             while k + 1 < len(levels) and levels[k + 1].shape[0] >= side_px:
                 k += 1
             level = levels[k]
-            # pyrDown keeps pixel centres at 2x: level k pixel i sits at level 0 pixel i * 2^k, so
-            # the face's outer edges (-0.5 and S - 0.5 at level 0) scale by 2^-k exactly.
-            s0 = levels[0].shape[0]
-            a, b = -0.5 / 2**k, (s0 - 0.5) / 2**k
-            src = np.array([[a, a], [b, a], [b, b], [a, b]], np.float32)
+            src = self._mip_corners[i][k]
             dst = (pix - [x0, y0]).astype(np.float32)
             hom = cv2.getPerspectiveTransform(src, dst)  # type: ignore[attr-defined]
             # Light from above, a little from +x; then the frame's lighting and vignetting.
