@@ -183,9 +183,11 @@ def _failed_score(method: Method, reason: str, cause: str, unchanged: tuple[floa
     return MethodScore(method, False, reason, jaccard=j, iou=i, iou_map=math.nan, region_iou=r, cause=cause)
 
 
-def _score_border(made: Any, method: Method, result: Any, unchanged: tuple[float, float, float]) -> MethodScore:
+def _score_border(made: Any, method: Method, result: Any, unchanged: tuple[float, float, float],
+                  deviations: dict[bytes, Any] | None = None) -> MethodScore:
     """A method's border (or the floor's) scored against the trial's ground truth; a wrong side
-    is a failure scored with the unchanged map."""
+    is a failure scored with the unchanged map. ``deviations``: the trial's deviations so far by
+    polygon (the keep-off methods of one border source share their polygon)."""
     from ..core.fusion import apply_border
     from ..core.metrics import border_deviation, iou, jaccard
     from ..sim.metrics import region_iou
@@ -198,7 +200,13 @@ def _score_border(made: Any, method: Method, result: Any, unchanged: tuple[float
                              unchanged)
     side_correct = made.side is keep_off
     posterior = apply_border(prior, made)
-    dev = border_deviation(made.polygon, result.scenario.border)
+    poly = np.ascontiguousarray(made.polygon, dtype=np.float64)
+    key = poly.tobytes() + bytes(str(poly.shape), "ascii")
+    dev = None if deviations is None else deviations.get(key)
+    if dev is None:
+        dev = border_deviation(made.polygon, result.scenario.border)
+        if deviations is not None:
+            deviations[key] = dev
     common = dict(
         deviation_mean_m=dev.mean_m,
         deviation_max_m=dev.max_m,
@@ -300,6 +308,7 @@ def score_result(result: Any, task: TrialTask) -> TrialRecord:
     # The session's own failures fail every method: each would have met the same end.
     trial_broken = cause.failed and cause is not TrialCause.WRONG_SIDE
     scores = []
+    deviations: dict[bytes, Any] = {}
     for method in Method.all():
         if trial_broken:
             scores.append(_failed_score(method, result.reason, cause.value, unchanged))
@@ -308,7 +317,7 @@ def score_result(result: Any, task: TrialTask) -> TrialRecord:
         if isinstance(made, str):
             scores.append(_failed_score(method, made, "no_border", unchanged))
             continue
-        scores.append(_score_border(made, method, result, unchanged))
+        scores.append(_score_border(made, method, result, unchanged, deviations))
     tt = result.teaching_time_s
     return TrialRecord(
         experiment=task.experiment,
