@@ -79,12 +79,15 @@ def evaluation_trials(maps: list[str], styles: list[str], trial: int) -> int:
     sim = wall = cpu = 0.0
     for m in chosen:
         for style in styles:
+            # Timed here around the whole task (what the record's wall time covers), so that the
+            # same script times an older checkout too (PYTHONPATH=<its src>).
+            w0, c0 = time.perf_counter(), time.process_time()
             rec = run_task(TrialTask("main", style, m, trial, {"teacher": {"style": style}}))
+            w, c = time.perf_counter() - w0, time.process_time() - c0
             print(f"  {m.name} {style:<7} trial {trial}: {rec.cause:<15} {rec.sim_time_s:6.1f} s simulated in "
-                  f"{rec.wall_time_s:5.2f} s wall / {rec.cpu_time_s:5.2f} s CPU ({rec.real_time_factor:5.1f}x)",
-                  flush=True)
+                  f"{w:5.2f} s wall / {c:5.2f} s CPU ({rec.sim_time_s / w:5.1f}x)", flush=True)
             if math.isfinite(rec.sim_time_s):
-                sim, wall, cpu = sim + rec.sim_time_s, wall + rec.wall_time_s, cpu + rec.cpu_time_s
+                sim, wall, cpu = sim + rec.sim_time_s, wall + w, cpu + c
     rtf, rtf_cpu = sim / wall, sim / cpu
     print(f"evaluation trials: {sim:.0f} s simulated; per worker {rtf:.1f}x real time (wall), {rtf_cpu:.1f}x "
           f"(CPU); target >= {TARGET_RTF:g}x ({rtf / TARGET_RTF:.2f} of target by wall); load average "
