@@ -154,3 +154,29 @@ def test_the_floor_view_of_a_robot_standing_still_is_the_one_rendered_afresh() -
         if k in (1, 2):
             assert previous is not None and not np.array_equal(a, previous)
         previous = a
+
+
+def test_a_faces_mip_level_is_chosen_as_from_numpys_edge_lengths() -> None:
+    """The face's longest edge on Python floats picks the same mip level as numpy's einsum of
+    the edges, also for quadrilaterals whose longest edge is a level's size to the last bits."""
+    levels = [np.zeros((s, s), np.uint8) for s in (256, 128, 64, 32, 16)]
+
+    def level(side: float) -> int:
+        k = 0
+        while k + 1 < len(levels) and levels[k + 1].shape[0] >= side:
+            k += 1
+        return k
+
+    rng = np.random.default_rng(3)
+    quads = [rng.uniform(-100, 700, (4, 2)) * rng.uniform(0.02, 1.0) for _ in range(3000)]
+    for size in (16.0, 32.0, 64.0, 128.0):  # squares and rotated squares of exactly a level's side
+        for angle in rng.uniform(0, 2 * math.pi, 50):
+            c, s = math.cos(angle), math.sin(angle)
+            sq = np.array([[0, 0], [size, 0], [size, size], [0, size]]) @ np.array([[c, s], [-s, c]])
+            quads.append(sq + rng.uniform(0, 600, 2))
+    for q in quads:
+        edges = q[[1, 2, 3, 0]] - q
+        want = float(np.sqrt(np.max(np.einsum("ij,ij->i", edges, edges))))
+        got = CameraRenderer._side_px([(float(u), float(v)) for u, v in q], levels)
+        assert level(got) == level(want)
+        assert got == pytest.approx(want, rel=1e-12)

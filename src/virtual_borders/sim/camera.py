@@ -377,6 +377,23 @@ class CameraRenderer:
         return levels
 
     @staticmethod
+    def _side_px(pix: list[tuple[float, float]], levels: list[U8]) -> float:
+        """The longest edge (px) of the face's image quadrilateral ``pix`` (4 corners), as far as
+        choosing its mip level needs it: numpy's einsum (which may fuse a multiply and an add)
+        is asked only when the plain sum falls within a hair of a level's size, where the last
+        bit could decide the level."""
+        sq = 0.0
+        for k in range(4):
+            ex, ey = pix[(k + 1) % 4][0] - pix[k][0], pix[(k + 1) % 4][1] - pix[k][1]
+            sq = max(sq, ex * ex + ey * ey)
+        side = math.sqrt(sq)
+        if all(abs(side - lv.shape[0]) > 1e-9 * lv.shape[0] for lv in levels):
+            return side
+        p = np.array(pix, dtype=np.float64)
+        edges = p[[1, 2, 3, 0]] - p
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", edges, edges))))
+
+    @staticmethod
     def _level_corners(s0: int, k: int) -> NDArray[np.float32]:
         """The outer corners (4, 2) of a face image S = ``s0`` px wide in mip level ``k``'s pixels.
         pyrDown keeps pixel centres at 2x: level k pixel i sits at level 0 pixel i * 2^k, so the
@@ -570,29 +587,32 @@ class CameraRenderer:
         dist = np.linalg.norm(centres[idx] - cam_pos, axis=1)
         w, h = self._size
         sw, sh = self._small
-        for j in np.argsort(-dist):
+        fx, fy, pcx, pcy = self.intrinsics.fx, self.intrinsics.fy, self.intrinsics.cx, self.intrinsics.cy
+        # Per face a few dozen numbers: Python floats, in the same IEEE operations as
+        # CameraIntrinsics.project and numpy's elementwise arithmetic (the same bits).
+        cam_corners = corners_cam.tolist()
+        for j in np.argsort(-dist).tolist():
             i = int(idx[j])
-            cc = corners_cam[j]
-            if float(cc[:, 2].min()) < 0.05:
+            cc = cam_corners[j]
+            if min(c[2] for c in cc) < 0.05:
                 continue
-            pix = self.intrinsics.project(cc)
-            (u0, v0), (u1, v1) = pix.min(axis=0).tolist(), pix.max(axis=0).tolist()
-            x0 = max(0, math.floor(u0))
-            y0 = max(0, math.floor(v0))
-            x1 = min(w, math.ceil(u1) + 1)
-            y1 = min(h, math.ceil(v1) + 1)
+            pix = [(fx * x / z + pcx, fy * y / z + pcy) for x, y, z in cc]
+            us, vs = [p[0] for p in pix], [p[1] for p in pix]
+            x0 = max(0, math.floor(min(us)))
+            y0 = max(0, math.floor(min(vs)))
+            x1 = min(w, math.ceil(max(us)) + 1)
+            y1 = min(h, math.ceil(max(vs)) + 1)
             if x1 <= x0 or y1 <= y0:
                 continue
-            edges = pix[[1, 2, 3, 0]] - pix
-            side_px = float(np.sqrt(np.max(np.einsum("ij,ij->i", edges, edges))))
             levels = self._mips[i]
+            side_px = self._side_px(pix, levels)
             # The smallest level still at least as large as the face appears: no aliasing.
             k = 0
             while k + 1 < len(levels) and levels[k + 1].shape[0] >= side_px:
                 k += 1
             level = levels[k]
             src = self._mip_corners[i][k]
-            dst = (pix - [x0, y0]).astype(np.float32)
+            dst = np.array([(u - x0, v - y0) for u, v in pix], dtype=np.float32)
             hom = cv2.getPerspectiveTransform(src, dst)  # type: ignore[attr-defined]
             # Light from above, a little from +x; then the frame's lighting and vignetting.
             n = normals[i]
