@@ -96,6 +96,14 @@ class MarkerDetection:
         return float(math.acos(max(-1.0, min(1.0, float(np.dot(self.normal, ray))))))
 
 
+def _bounds(detections: list[MarkerDetection]) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The bounding box ((u0, v0), (u1, v1)) px of the detections' corners (Python floats: a
+    handful of numbers, each frame)."""
+    us = [u for d in detections for u in d.corners[:, 0].tolist()]
+    vs = [v for d in detections for v in d.corners[:, 1].tolist()]
+    return (min(us), min(vs)), (max(us), max(vs))
+
+
 def _largest(detections: list[MarkerDetection]) -> MarkerDetection:
     """The detection of the largest area, the smaller reprojection error breaking a tie, the
     first of equals (what ``max`` by ``(area_px, -reprojection_error)`` gives, without computing
@@ -246,9 +254,8 @@ class MarkerInterface:
     def _next_roi(self, detections: list[MarkerDetection]) -> tuple[int, int, int, int]:
         """The window for the next frame: the cube's markers' bounding box grown by its own size
         (at least 48 px) on every side, so a cube moving ~1 m/s at 1 m stays inside at 15 Hz."""
-        pts = np.vstack([d.corners for d in detections if d.marker_id in self._events])
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        grow = max(48.0, float(np.max(hi - lo)))
+        lo, hi = _bounds([d for d in detections if d.marker_id in self._events])
+        grow = max(48.0, hi[0] - lo[0], hi[1] - lo[1])
         w, h = self.intrinsics.width, self.intrinsics.height
         x0, y0 = (int(max(0.0, v - grow)) for v in lo)
         x1 = int(min(w, hi[0] + grow + 1))
@@ -264,8 +271,8 @@ class MarkerInterface:
         for d in detections:
             if d.marker_id not in self._events:
                 continue
-            lo, hi = d.corners.min(axis=0), d.corners.max(axis=0)
-            size = float(np.max(hi - lo))
+            lo, hi = _bounds([d])
+            size = max(hi[0] - lo[0], hi[1] - lo[1])
             if (
                 (x0 > 0 and lo[0] - x0 < size)
                 or (y0 > 0 and lo[1] - y0 < size)
