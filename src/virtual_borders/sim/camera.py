@@ -33,6 +33,7 @@ from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
 from ..core.metrics import OCCUPIED_THRESHOLD
 from ..errors import ConfigError
+from .world import PointCells
 
 if TYPE_CHECKING:
     from ..interfaces.cube import CubeLayout
@@ -233,25 +234,71 @@ def build_floor_texture(
 class Occluder:
     """The prior's occupied cells as blocks ``height_m`` tall: ``blocked`` tells which lines of
     sight pass through one of them below its top. Rays are sampled every half cell, all at once
-    (a few thousand cell look-ups per frame)."""
+    (a few thousand cell look-ups per frame).
+
+    Most lines of sight cross no occupied cell at all (the cube is shown in the open): a summed
+    count of the occupied cells answers "is any occupied cell in this box?" in O(1), so only the
+    rays whose bounding box holds one are sampled. The answer is the same as sampling every ray.
+    """
 
     def __init__(self, prior: OccupancyGrid, height_m: float) -> None:
         self.prior = prior
         self.height_m = float(height_m)
         self._occupied = np.asarray(prior.data) >= OCCUPIED_THRESHOLD
         self._step = 0.5 * prior.resolution
+        self._cells = PointCells(prior)
+        # _count[r, c]: occupied cells in rows < r and columns < c.
+        count = np.zeros((prior.height + 1, prior.width + 1), dtype=np.int64)
+        count[1:, 1:] = np.cumsum(np.cumsum(self._occupied, axis=0, dtype=np.int64), axis=1)
+        self._count = count
+
+    def _may_block(self, uv_lo: tuple[float, float], uv_hi: tuple[float, float]) -> bool:
+        """Whether an occupied cell lies in the box [uv_lo, uv_hi] of continuous cell
+        coordinates, grown by one cell (which covers the rounding of the sampled points)."""
+        h, w = self._occupied.shape
+        c0 = min(max(math.floor(uv_lo[0]) - 1, 0), w)
+        r0 = min(max(math.floor(uv_lo[1]) - 1, 0), h)
+        c1 = min(max(math.floor(uv_hi[0]) + 2, 0), w)
+        r1 = min(max(math.floor(uv_hi[1]) + 2, 0), h)
+        if c1 <= c0 or r1 <= r0:
+            return False
+        k = self._count
+        return bool(k[r1, c1] - k[r0, c1] - k[r1, c0] + k[r0, c0] > 0)
 
     def blocked(self, origin: FloatArray, points: FloatArray) -> NDArray[np.bool_]:
         """For each point (N, 3) map frame: whether the segment from ``origin`` (3,) to it crosses
         an occupied block. The last half cell before the point is not sampled (the point's own
         cell, e.g. where the cube stands next to a wall)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        out = np.zeros(len(pts), dtype=bool)
         if self.height_m <= 0 or len(pts) == 0:
-            return np.zeros(len(pts), dtype=bool)
+            return out
         o = np.asarray(origin, dtype=np.float64).reshape(3)
+        # The samples lie on the segments: between their two ends in cell coordinates and in
+        # height. Rays without an occupied cell in that box (or above the blocks) are clear.
+        # A dozen points per call: Python floats cost less than numpy's calls here.
+        top = self.height_m + 1e-6
+        ou, ov = self._cells.uv(float(o[0]), float(o[1]))
+        boxes = []
+        for x, y, z in pts.tolist():
+            u, v = self._cells.uv(x, y)
+            boxes.append(((min(ou, u), min(ov, v)), (max(ou, u), max(ov, v)), min(z, float(o[2])) < top))
+        if not any(b[2] for b in boxes) or not self._may_block(
+            (min(b[0][0] for b in boxes), min(b[0][1] for b in boxes)),
+            (max(b[1][0] for b in boxes), max(b[1][1] for b in boxes)),
+        ):
+            return out  # one box around them all: the common case, in the open
+        near = np.array([low and self._may_block(lo, hi) for lo, hi, low in boxes], dtype=bool)
+        if not near.any():
+            return out
         d = pts - o
         horiz = np.hypot(d[:, 0], d[:, 1])
+        # The sample count depends on the longest ray of the call: kept, so that every ray is
+        # sampled exactly as when all are sampled together.
         n = max(2, math.ceil(float(horiz.max()) / self._step) + 1)
+        sel = np.nonzero(near)[0]
+        d = d[sel]
+        horiz = horiz[sel]
         frac = np.linspace(0.0, 1.0, n)
         # Stop half a cell short of each point (per point, as a fraction of its own segment).
         stop = np.clip(1.0 - self._step / np.maximum(horiz, 1e-9), 0.0, 1.0)
@@ -263,7 +310,8 @@ class Occluder:
         occ = np.zeros(len(cells), dtype=bool)
         c = cells[inside]
         occ[inside] = self._occupied[c[:, 1], c[:, 0]]
-        return np.asarray((occ.reshape(low.shape) & low).any(axis=1), dtype=bool)
+        out[sel] = (occ.reshape(low.shape) & low).any(axis=1)
+        return out
 
 
 class CameraRenderer:
@@ -303,6 +351,8 @@ class CameraRenderer:
         self._corners = np.array([face_corners(f, cube.size_m) for f in cube.faces])  # (F, 4, 3)
         self._normals = np.array([np.asarray(f.normal, dtype=np.float64) for f in cube.faces])
         self._mips = [self._mip_levels(cv2, f.image) for f in cube.faces]
+        self._mip_corners = [[self._level_corners(levels[0].shape[0], k) for k in range(len(levels))]
+                             for levels in self._mips]
         self._black = config.marker_black
         self._white = config.marker_white
         # Vignetting is applied to the reduced floor (4x fewer pixels) and, per face, at its centre.
@@ -315,6 +365,9 @@ class CameraRenderer:
         self._offset = config.lighting_offset_std * float(rng.standard_normal())
         self._t_last: float | None = None
         self.frames = 0
+        # The last pose's floor view (see _render_floor), keyed by the exact bytes of cam_from_map.
+        self._floor_key = b""
+        self._floor_view = np.zeros((0, 0), dtype=np.uint8)
 
     @staticmethod
     def _mip_levels(cv2: object, image: U8) -> list[U8]:
@@ -322,6 +375,31 @@ class CameraRenderer:
         while levels[-1].shape[0] > 12:
             levels.append(cv2.pyrDown(levels[-1]))  # type: ignore[attr-defined]
         return levels
+
+    @staticmethod
+    def _side_px(pix: list[tuple[float, float]], levels: list[U8]) -> float:
+        """The longest edge (px) of the face's image quadrilateral ``pix`` (4 corners), as far as
+        choosing its mip level needs it: numpy's einsum (which may fuse a multiply and an add)
+        is asked only when the plain sum falls within a hair of a level's size, where the last
+        bit could decide the level."""
+        sq = 0.0
+        for k in range(4):
+            ex, ey = pix[(k + 1) % 4][0] - pix[k][0], pix[(k + 1) % 4][1] - pix[k][1]
+            sq = max(sq, ex * ex + ey * ey)
+        side = math.sqrt(sq)
+        if all(abs(side - lv.shape[0]) > 1e-9 * lv.shape[0] for lv in levels):
+            return side
+        p = np.array(pix, dtype=np.float64)
+        edges = p[[1, 2, 3, 0]] - p
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", edges, edges))))
+
+    @staticmethod
+    def _level_corners(s0: int, k: int) -> NDArray[np.float32]:
+        """The outer corners (4, 2) of a face image S = ``s0`` px wide in mip level ``k``'s pixels.
+        pyrDown keeps pixel centres at 2x: level k pixel i sits at level 0 pixel i * 2^k, so the
+        face's outer edges (-0.5 and S - 0.5 at level 0) scale by 2^-k exactly."""
+        a, b = -0.5 / 2**k, (s0 - 0.5) / 2**k
+        return np.array([[a, a], [b, a], [b, b], [a, b]], np.float32)
 
     @staticmethod
     def _noise_bank(rng: np.random.Generator, std: float, shape: tuple[int, int]) -> list[tuple[U8, U8]]:
@@ -421,6 +499,23 @@ class CameraRenderer:
 
     def _render_floor(self, cv2: object, cam_from_map: FloatArray) -> U8:
         """Floor and wall at reduced size with lighting and vignetting, scaled up to full size."""
+        key = cam_from_map.tobytes()
+        if key != self._floor_key:
+            self._floor_key, self._floor_view = key, self._floor_view_at(cv2, cam_from_map)
+        cfg = self.config
+        small = cv2.convertScaleAbs(self._floor_view, alpha=self._gain, beta=self._offset)  # type: ignore[attr-defined]
+        if cfg.vignetting > 0:
+            cv2.multiply(small, self._vignette, small, scale=1.0 / 255.0)  # type: ignore[attr-defined]
+        if self._small == self._size:
+            return np.asarray(small, dtype=np.uint8)
+        if self._pyr_up:
+            return np.asarray(cv2.pyrUp(small), dtype=np.uint8)  # type: ignore[attr-defined]
+        frame = cv2.resize(small, self._size, interpolation=cv2.INTER_LINEAR)  # type: ignore[attr-defined]
+        return np.asarray(frame, dtype=np.uint8)
+
+    def _floor_view_at(self, cv2: object, cam_from_map: FloatArray) -> U8:
+        """The reduced floor and wall as seen from ``cam_from_map``, before the frame's lighting.
+        It depends on the pose only, so a robot standing still reuses it (``_render_floor``)."""
         cfg = self.config
         r = cam_from_map[:3, :3]
         tr = cam_from_map[:3, 3]
@@ -437,15 +532,7 @@ class CameraRenderer:
         if wall is not None:
             pts = wall @ self._to_small[:2, :2].T + self._to_small[:2, 2]
             cv2.fillConvexPoly(small, np.round(pts * 16).astype(np.int32), int(cfg.wall_gray), cv2.LINE_8, 4)  # type: ignore[attr-defined]
-        cv2.convertScaleAbs(small, small, alpha=self._gain, beta=self._offset)  # type: ignore[attr-defined]
-        if cfg.vignetting > 0:
-            cv2.multiply(small, self._vignette, small, scale=1.0 / 255.0)  # type: ignore[attr-defined]
-        if self._small == self._size:
-            return np.asarray(small, dtype=np.uint8)
-        if self._pyr_up:
-            return np.asarray(cv2.pyrUp(small), dtype=np.uint8)  # type: ignore[attr-defined]
-        frame = cv2.resize(small, self._size, interpolation=cv2.INTER_LINEAR)  # type: ignore[attr-defined]
-        return np.asarray(frame, dtype=np.uint8)
+        return np.asarray(small, dtype=np.uint8)
 
     def _wall_polygon(self, cam_from_map: FloatArray) -> FloatArray | None:
         """The image region (polygon, pixels) whose rays do not meet the floor within ``far_m``
@@ -481,45 +568,51 @@ class CameraRenderer:
         facing = np.einsum("ij,ij->i", normals, cam_pos - centres) > 0.0
         if not facing.any():
             return
+        corners_map: FloatArray | None = None
         if self.occluder is not None:
             # A face behind a wall or a cupboard (any corner's line of sight blocked) is not drawn.
             corners_map = self._corners[facing] @ r_cube.T + centre
             hidden = self.occluder.blocked(cam_pos, corners_map.reshape(-1, 3)).reshape(-1, 4).any(axis=1)
-            facing[np.nonzero(facing)[0][hidden]] = False
-            if not facing.any():
-                return
-        # Corners of the faces in view, in the optical frame: (F, 4, 3).
+            if hidden.any():
+                facing[np.nonzero(facing)[0][hidden]] = False
+                corners_map = None
+                if not facing.any():
+                    return
+        # Corners of the faces in view, in the optical frame: (F, 4, 3). With none hidden they
+        # are the corners just computed (the same faces, the same arithmetic).
         idx = np.nonzero(facing)[0]
-        corners_cam = (self._corners[idx] @ r_cube.T + centre) @ r.T + tr
+        if corners_map is None:
+            corners_map = self._corners[idx] @ r_cube.T + centre
+        corners_cam = corners_map @ r.T + tr
         dist = np.linalg.norm(centres[idx] - cam_pos, axis=1)
         w, h = self._size
         sw, sh = self._small
-        for j in np.argsort(-dist):
+        fx, fy, pcx, pcy = self.intrinsics.fx, self.intrinsics.fy, self.intrinsics.cx, self.intrinsics.cy
+        # Per face a few dozen numbers: Python floats, in the same IEEE operations as
+        # CameraIntrinsics.project and numpy's elementwise arithmetic (the same bits).
+        cam_corners = corners_cam.tolist()
+        for j in np.argsort(-dist).tolist():
             i = int(idx[j])
-            cc = corners_cam[j]
-            if float(cc[:, 2].min()) < 0.05:
+            cc = cam_corners[j]
+            if min(c[2] for c in cc) < 0.05:
                 continue
-            pix = self.intrinsics.project(cc)
-            x0 = max(0, math.floor(float(pix[:, 0].min())))
-            y0 = max(0, math.floor(float(pix[:, 1].min())))
-            x1 = min(w, math.ceil(float(pix[:, 0].max())) + 1)
-            y1 = min(h, math.ceil(float(pix[:, 1].max())) + 1)
+            pix = [(fx * x / z + pcx, fy * y / z + pcy) for x, y, z in cc]
+            us, vs = [p[0] for p in pix], [p[1] for p in pix]
+            x0 = max(0, math.floor(min(us)))
+            y0 = max(0, math.floor(min(vs)))
+            x1 = min(w, math.ceil(max(us)) + 1)
+            y1 = min(h, math.ceil(max(vs)) + 1)
             if x1 <= x0 or y1 <= y0:
                 continue
-            edges = pix[[1, 2, 3, 0]] - pix
-            side_px = float(np.sqrt(np.max(np.einsum("ij,ij->i", edges, edges))))
             levels = self._mips[i]
+            side_px = self._side_px(pix, levels)
             # The smallest level still at least as large as the face appears: no aliasing.
             k = 0
             while k + 1 < len(levels) and levels[k + 1].shape[0] >= side_px:
                 k += 1
             level = levels[k]
-            # pyrDown keeps pixel centres at 2x: level k pixel i sits at level 0 pixel i * 2^k, so
-            # the face's outer edges (-0.5 and S - 0.5 at level 0) scale by 2^-k exactly.
-            s0 = levels[0].shape[0]
-            a, b = -0.5 / 2**k, (s0 - 0.5) / 2**k
-            src = np.array([[a, a], [b, a], [b, b], [a, b]], np.float32)
-            dst = (pix - [x0, y0]).astype(np.float32)
+            src = self._mip_corners[i][k]
+            dst = np.array([(u - x0, v - y0) for u, v in pix], dtype=np.float32)
             hom = cv2.getPerspectiveTransform(src, dst)  # type: ignore[attr-defined]
             # Light from above, a little from +x; then the frame's lighting and vignetting.
             n = normals[i]
