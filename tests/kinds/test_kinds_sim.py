@@ -91,13 +91,19 @@ def test_the_line_border_table_scores_splits_and_walls(tmp_path: Path, capsys: p
     from virtual_borders.evaluation.lines import LINE_BORDERS, evaluate_lines, line_table, opening_closed
 
     assert len(LINE_BORDERS) >= 5 and {b.kind for b in LINE_BORDERS} == {"split", "wall"}
-    picked = tuple(b for b in LINE_BORDERS if b.name in ("tb3_split_arena", "lab_wall_across"))
+    # A split of a real map, and a wall across a real gap judged within its box (the depot ships
+    # in the package: a fresh clone finds it).
+    picked = tuple(b for b in LINE_BORDERS if b.name in ("tb3_split_arena", "depot_wall_aisle_east"))
+    assert len(picked) == 2
     rows = evaluate_lines(trials=1, borders=picked)
     by = {r.border: r for r in rows}
     assert by["tb3_split_arena"].success and by["tb3_split_arena"].region_iou > 0.8
-    assert by["lab_wall_across"].success and by["lab_wall_across"].closed is True
+    assert by["depot_wall_aisle_east"].success and by["depot_wall_aisle_east"].closed is True
+    dev = by["depot_wall_aisle_east"].deviation_m
+    assert dev is not None and dev[1] < 0.2
     table = line_table(rows)
-    assert "| tb3_split_arena | split | 1 | 1 / 1 |" in table and "| lab_wall_across | wall | 1 | 1 / 1 |" in table
+    assert "| tb3_split_arena | split | 1 | 1 / 1 |" in table
+    assert "| depot_wall_aisle_east | wall | 1 | 1 / 1 | – | 1 / 1 |" in table
     # The probe rule: an unchanged map closes nothing.
     from virtual_borders.sim.lab import build_lab
 
@@ -107,6 +113,49 @@ def test_the_line_border_table_scores_splits_and_walls(tmp_path: Path, capsys: p
     # --trials 0 is refused before any work).
     assert main(["evaluate-lines", "--trials", "0", "--out", str(tmp_path)]) == 2
     assert "--trials" in capsys.readouterr().err
+
+
+def test_every_wall_of_the_line_table_has_an_open_opening_on_its_prior() -> None:
+    # A wall whose probes were not joined on the prior (a probe on a shelf, a box that misses the
+    # gap) would score "not closed" whatever was taught; the definitions are checked here.
+    from virtual_borders import load_map
+    from virtual_borders.core.grid import OCCUPIED
+    from virtual_borders.evaluation.lines import LINE_BORDERS, map_reference, opening_closed
+    from virtual_borders.sim.lab import build_lab
+
+    walls = [b for b in LINE_BORDERS if b.kind == "wall"]
+    assert any(b.box is not None for b in walls) and any(b.box is None for b in walls)
+    for b in walls:
+        assert b.probes is not None, b.name
+        grid = build_lab().grid if b.map == "lab" else load_map(map_reference(b.map))
+        # Against a map with every cell occupied, "closed" means exactly "joined on the prior".
+        blocked = grid.with_data(np.full_like(grid.data, OCCUPIED))
+        assert opening_closed(grid, blocked, b.probes, b.box), b.name
+
+
+def test_the_local_opening_probe_on_the_depot_shelf_gap() -> None:
+    # The gap between two shelf blocks of the depot: a wall across it, extended to both jambs,
+    # closes it within the gap's box, though the hall stays connected round the shelves (the
+    # whole-map rule calls it open); the same wall not extended, 0.55 m short of one jamb, does
+    # not close it; the unchanged map closes nothing.
+    from virtual_borders import apply_borders, load_map, make_wall
+    from virtual_borders.evaluation.lines import LINE_BORDERS, map_reference, opening_closed
+
+    gap = next(b for b in LINE_BORDERS if b.name == "depot_wall_shelf_gap")
+    assert gap.probes is not None and gap.box is not None
+    prior = load_map(map_reference(gap.map))
+    assert prior.resolution == pytest.approx(0.05)
+    line = [list(p) for p in gap.line]
+    wall = make_wall(prior, line, 0.1, extend_m=1.0)
+    assert wall.extension is not None and wall.extension.start is not None and wall.extension.end is not None
+    closed = apply_borders(prior, [wall])
+    assert opening_closed(prior, closed, gap.probes, gap.box) is True
+    assert opening_closed(prior, closed, gap.probes) is False
+    short = apply_borders(prior, [make_wall(prior, line, 0.1)])
+    assert opening_closed(prior, short, gap.probes, gap.box) is False
+    assert opening_closed(prior, prior, gap.probes, gap.box) is False
+    with pytest.raises(ValueError, match="box"):
+        opening_closed(prior, closed, gap.probes, (20.0, 2.7, 21.0, 3.7))
 
 
 def test_with_lines_off_an_open_recording_fails_instead_of_becoming_a_line() -> None:

@@ -61,12 +61,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     q = sub.add_parser(
         "evaluate-lines",
-        help="teach the 6 line borders (walls and splits of the lab, a split of tb3_sandbox) and write their table",
+        help="teach the 9 line borders (walls and splits of the lab, a split of tb3_sandbox, walls of the depot) "
+             "and write their table",
         description=(
             "Teach each line border of the evaluation (three splits and two walls across the built-in lab, "
-            "a split of the tb3_sandbox arena) "
+            "a split of the tb3_sandbox arena, three walls across gaps of the depot) "
             "TRIALS times in the simulator and write lines.md (the table: splits by region IoU, walls by "
-            "whether they close the room and by the line's deviation) and lines.csv into DIR."
+            "whether they close their opening and by the line's deviation) and lines.csv into DIR."
         ),
     )
     q.add_argument("--trials", type=int, default=5, help="trials per line border (default 5)")
