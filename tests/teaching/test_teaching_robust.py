@@ -15,7 +15,7 @@ from virtual_borders.core.geometry import Pose2D, point_in_polygon, point_segmen
 from virtual_borders.core.grid import OCCUPIED, OccupancyGrid
 from virtual_borders.errors import ConfigError, TeachingError
 from virtual_borders.interfaces.scripted import ScriptedInterface
-from virtual_borders.teaching.config import BorderSource, ControllerConfig, TeachingConfig
+from virtual_borders.teaching.config import BorderSource, ControllerConfig, FusionConfig, TeachingConfig
 from virtual_borders.teaching.controller import VelocityCommand
 from virtual_borders.teaching.events import ACTIVE_STATES, Event, EventKind, OutcomeKind, TeachingState
 from virtual_borders.teaching.extraction import extract_polygon, remove_small_loops
@@ -187,8 +187,12 @@ def test_fused_path_keeps_the_trail_of_a_person_walking_the_line() -> None:
                     a * math.pi / 2,
                 )
             )
+    # No corner is read as led: without the blend the fused path is the trail itself.
+    assert np.array_equal(fuse_border_path(trail, tt, np.array(track), FusionConfig(blend_m=0.0)), trail)
+    # The blend only nudges it where the robot's path runs along it; the corner stays the trail's.
     out = fuse_border_path(trail, tt, np.array(track))
-    assert np.array_equal(out, trail)
+    assert out.shape == trail.shape and float(np.max(np.hypot(*(out - trail).T))) < 0.04
+    assert float(np.min(np.hypot(out[:, 0] - 2.0, out[:, 1]))) < 0.01
 
 
 def test_fused_path_takes_the_corner_a_robot_was_led_round() -> None:
@@ -238,10 +242,29 @@ def test_a_robot_turning_after_a_person_who_walks_on_round_the_corner_is_not_a_l
             track.append((t, pivot[0], pivot[1], (t - tt[n0]) / 3.0 * math.pi / 2))
         else:
             track.append((t, pivot[0], min(2.0, pivot[1] + 0.4 * (t - tt[n0] - 3.0)), math.pi / 2))
-    out = fuse_border_path(trail, tt, np.array(track))
+    out = fuse_border_path(trail, tt, np.array(track), FusionConfig(blend_m=0.0))  # the swing rule alone
     # The corner stays the trail's: some point of the path lies on it.
     assert float(np.min(np.hypot(out[:, 0] - 2.0, out[:, 1]))) < 0.03
     assert float(np.min(np.hypot(out[:, 0] - pivot[0], out[:, 1] - pivot[1]))) > 0.1
+
+
+def test_the_fused_path_averages_the_trail_with_the_robot_path_where_they_run_together() -> None:
+    """A trail wandering 3 cm either side of the line y = 0, the robot's path on the line: the
+    fused path is nearer the line. Where the robot cut a corner 0.2 m inside, the trail's corner
+    stays."""
+    x = np.linspace(0.0, 2.0, 161)
+    trail = np.column_stack([np.concatenate([x, np.full(80, 2.0)]),
+                             np.concatenate([0.03 * np.sin(8 * x), np.linspace(0.0125, 1.0, 80)])])
+    tt = np.arange(len(trail)) * 0.1
+    track = [(t, min(1.8, 0.2 * t), 0.0, 0.0) for t in np.arange(0.0, 9.0, 0.05)]
+    track += [(9.0 + t, 1.8 + 0.1 * t, min(1.0, 0.2 * t), 0.8) for t in np.arange(0.05, 8.0, 0.05)]
+    on = fuse_border_path(trail, tt, np.array(track), FusionConfig(blend_m=0.08))
+    off = fuse_border_path(trail, tt, np.array(track), FusionConfig(blend_m=0.0))
+    straight = (off[:, 0] < 1.5) & (off[:, 1] < 0.5)
+    # Half the gap where they meet, tapering to none at blend_m: here about a third less error.
+    assert np.abs(on[straight, 1]).mean() < 0.7 * np.abs(off[straight, 1]).mean()
+    corner = np.hypot(off[:, 0] - 2.0, off[:, 1]).argmin()
+    assert np.hypot(*(on[corner] - off[corner])) < 0.005
 
 
 def test_border_variants_include_every_source() -> None:
