@@ -778,9 +778,11 @@ class Teacher:
         return np.asarray(end + cfg.line_keep_off_back_m * ahead + side * cfg.line_keep_off_offset_m * left)
 
     def _choose_keep_off_point(self, robot: FloatArray) -> FloatArray:
-        """A point ``keep_off_offset_m`` off the border on the keep-off side, as near the cube as
-        possible (the robot stands at the border's first vertex and turns towards it), but far
-        enough from the robot that the camera sees the cube's side, not mostly its top."""
+        """A point clearly on the keep-off side, as the README tells a person: about
+        ``keep_off_offset_m`` from the border, or as far in as a small area allows (its middle),
+        and of those points the one nearest the cube (the robot stands at the border's first
+        vertex and turns towards it); far enough from the robot that the camera sees the cube's
+        side, not mostly its top, and on free floor."""
         if not self.path.closed:
             return self._choose_line_keep_off_point(robot)
         assert self._pos is not None
@@ -791,18 +793,22 @@ class Teacher:
         n_one = path.index(path.length)
         idx = np.arange(0, n_one, 5)
         noise = cfg.keep_off_noise_m * self._normal(2)
-        for scale in (1.0, 0.7, 0.5, 0.35):
-            offset = cfg.keep_off_offset_m * scale
-            normals = path.inward[idx] if inside else -path.inward[idx]
-            cands = path.points[idx] + offset * normals + noise
-            order = np.argsort(np.hypot(*(cands - self._pos).T))
-            for k in order[:200]:
-                p = cands[k]
-                if point_in_polygon(p, path.polygon) != inside or float(np.hypot(*(p - robot))) < min_gap:
-                    continue
-                clear = float(point_segment_distances(p.reshape(1, 2), path.polygon)[0])
-                if clear >= 0.6 * offset and self._is_free(p):
-                    return np.asarray(p, dtype=np.float64)
+        normals = path.inward[idx] if inside else -path.inward[idx]
+        cands = np.vstack([path.points[idx] + cfg.keep_off_offset_m * f * normals + noise
+                           for f in (1.0, 0.8, 0.65, 0.5, 0.35)])
+        ok = np.array([
+            point_in_polygon(p, path.polygon) == inside and float(np.hypot(*(p - robot))) >= min_gap
+            for p in cands
+        ], dtype=bool)
+        cands = cands[ok]
+        if len(cands):
+            clear = point_segment_distances(cands, path.polygon)
+            # A person puts the cube about the offset in, or as far in as the area allows.
+            enough = min(cfg.keep_off_offset_m, float(clear.max())) * 0.8
+            good = cands[clear >= enough]
+            for k in np.argsort(np.hypot(*(good - self._pos).T))[:200]:
+                if self._standable(good[k]):
+                    return np.asarray(good[k], dtype=np.float64)
         if inside:
             return interior_point(path.polygon)
         return path.points[0] - 0.3 * path.inward[0]
