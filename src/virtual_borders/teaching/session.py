@@ -753,10 +753,11 @@ class TeachingSession:
             # Closing the gap with a straight line would make up a border nobody walked (and may
             # put the keep-off point on the wrong side of it): an area must be walked round.
             gap = float(np.hypot(*(ends[-1] - ends[0])))
+            off = "" if cfg.lines.enabled else ", and teaching lines is off"
             return (
                 f"{what}: the recording ended {gap:.2f} m from where it began, not back at the "
-                f"start (at least {cfg.lines.open_distance_m:g} m is an open line, and teaching lines "
-                "is off); walk on round the area to the start before showing red"
+                f"start (at least {cfg.lines.open_distance_m:g} m is an open line{off}); walk on "
+                "round the area to the start before showing red"
             )
         try:
             return extract_polygon(
