@@ -26,6 +26,7 @@ from ..core.geometry import FloatArray, Pose2D, wrap_angle
 from ..core.grid import OccupancyGrid
 from ..core.kinds.zone import speed_zones
 from ..errors import VirtualBordersError
+from ..io.nav2 import KEEPOUT_FILTER_TYPE
 from ..io.speedmask import SpeedEncoding, speed_mask
 
 # Distortion models whose coefficients OpenCV's functions take as they are.
@@ -277,10 +278,6 @@ def fill_grid_msg(msg: Any, grid: OccupancyGrid, frame_id: str, stamp: Any) -> A
 # ---------------------------------------------------------------------------------------------
 # Nav2 costmap filters: the speed mask and the filter info
 
-
-# nav2_msgs/CostmapFilterInfo's type of a keepout mask; io/nav2.py's keepout parameters say the
-# same (type 0, base 0.0, multiplier 1.0: a mask value is the occupancy it raises the cost to).
-KEEPOUT_FILTER_TYPE = 0
 
 
 @dataclass(frozen=True)

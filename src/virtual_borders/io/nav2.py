@@ -54,6 +54,11 @@ def export_keepout_mask(
     return save_map(keepout_mask(like, borders), yaml_path, mode=MapMode.TRINARY)
 
 
+# nav2_msgs/CostmapFilterInfo's type of a keepout mask (base 0, multiplier 1: a mask value is the
+# occupancy it raises the cost to).
+KEEPOUT_FILTER_TYPE = 0
+
+
 def keepout_filter_params(
     mask_yaml_path: PathLike,
     mask_topic: str = DEFAULT_MASK_TOPIC,
@@ -94,21 +99,50 @@ def keepout_filter_params(
 # A robot already inside a zone cannot plan out of it; KeepoutFilter's override_lethal_cost
 # (with lethal_override_cost) lets it leave. Add use_sim_time: true to both servers in simulation.
 """
-    body = f"""\
-costmap_filter_info_server:
+    body = filter_servers_yaml("costmap_filter_info_server", "filter_mask_server", KEEPOUT_FILTER_TYPE, 0.0, 1.0,
+                               info_topic, mask_topic, frame_id, mask_yaml)
+    return header + body
+
+
+def filter_servers_yaml(
+    info_server: str,
+    mask_server: str,
+    filter_type: int,
+    base: float,
+    multiplier: float,
+    info_topic: str,
+    mask_topic: str,
+    frame_id: str,
+    mask_yaml: str,
+) -> str:
+    """The ``ros__parameters`` of a costmap filter's two servers (costmap_filter_info_server and
+    the map_server of its mask), named ``info_server`` and ``mask_server``: one layout for the
+    keepout and the speed filter. Topics and the frame are checked by the caller."""
+    q = json.dumps  # JSON strings are valid YAML double-quoted scalars, escapes included
+    return f"""\
+{info_server}:
   ros__parameters:
-    type: 0
+    type: {filter_type}
     filter_info_topic: {q(info_topic)}
     mask_topic: {q(mask_topic)}
-    base: 0.0
-    multiplier: 1.0
-filter_mask_server:
+    base: {float(base)!r}
+    multiplier: {float(multiplier)!r}
+{mask_server}:
   ros__parameters:
     frame_id: {q(frame_id)}
     topic_name: {q(mask_topic)}
     yaml_filename: {q(mask_yaml)}
 """
-    return header + body
+
+
+def write_params_text(path: PathLike, text: str) -> Path:
+    """Write a filter params file atomically; returns its path (a bad path: ConfigError)."""
+    target = Path(path).expanduser()
+    try:
+        atomic_write_text(target, text)
+    except OSError as exc:
+        raise ConfigError(f"{target}: expected a writable params file path, got {exc}") from None
+    return target
 
 
 def write_keepout_filter_params(
@@ -119,13 +153,7 @@ def write_keepout_filter_params(
     frame_id: str = DEFAULT_FRAME_ID,
 ) -> Path:
     """Write ``keepout_filter_params(...)`` to ``path`` atomically; returns ``path``."""
-    text = keepout_filter_params(mask_yaml_path, mask_topic, info_topic, frame_id)
-    target = Path(path).expanduser()
-    try:
-        atomic_write_text(target, text)
-    except OSError as exc:
-        raise ConfigError(f"{target}: expected a writable params file path, got {exc}") from None
-    return target
+    return write_params_text(path, keepout_filter_params(mask_yaml_path, mask_topic, info_topic, frame_id))
 
 
 def check_frame_id(frame_id: object) -> None:

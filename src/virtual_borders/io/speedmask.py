@@ -34,10 +34,9 @@ from numpy.typing import NDArray
 
 from ..core.grid import OccupancyGrid
 from ..core.kinds.zone import SpeedLimit, SpeedUnit
-from ..errors import BorderError, ConfigError
-from .atomic import atomic_write_text
+from ..errors import BorderError
 from .mapfile import MapMode, PathLike, save_map
-from .nav2 import DEFAULT_FRAME_ID, check_frame_id, check_topic
+from .nav2 import DEFAULT_FRAME_ID, check_frame_id, check_topic, filter_servers_yaml, write_params_text
 
 DEFAULT_SPEED_MASK_TOPIC = "/speed_filter_mask"
 DEFAULT_SPEED_INFO_TOPIC = "/speed_costmap_filter_info"
@@ -168,20 +167,8 @@ def speed_filter_params(
 #     ros__parameters:
 #       speed_limit_topic: {q(speed_limit_topic)}
 """
-    body = f"""\
-speed_costmap_filter_info_server:
-  ros__parameters:
-    type: {encoding.filter_type}
-    filter_info_topic: {q(info_topic)}
-    mask_topic: {q(mask_topic)}
-    base: {encoding.base!r}
-    multiplier: {encoding.multiplier!r}
-speed_filter_mask_server:
-  ros__parameters:
-    frame_id: {q(frame_id)}
-    topic_name: {q(mask_topic)}
-    yaml_filename: {q(mask_yaml)}
-"""
+    body = filter_servers_yaml("speed_costmap_filter_info_server", "speed_filter_mask_server", encoding.filter_type,
+                               encoding.base, encoding.multiplier, info_topic, mask_topic, frame_id, mask_yaml)
     return header + body
 
 
@@ -196,9 +183,4 @@ def write_speed_filter_params(
 ) -> Path:
     """Write ``speed_filter_params(...)`` to ``path`` atomically; returns ``path``."""
     text = speed_filter_params(mask_yaml_path, encoding, mask_topic, info_topic, frame_id, speed_limit_topic)
-    target = Path(path).expanduser()
-    try:
-        atomic_write_text(target, text)
-    except OSError as exc:
-        raise ConfigError(f"{target}: expected a writable params file path, got {exc}") from None
-    return target
+    return write_params_text(path, text)
