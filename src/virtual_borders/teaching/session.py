@@ -300,6 +300,7 @@ class TeachingSession:
         self._target_t = None
         self._target_visible = False
         self._track: list[tuple[float, float, float, float]] = []
+        self._fused: tuple[tuple[int, int], FloatArray] | None = None
         self._good: tuple[float, Pose2D] | None = None
         self._jump_since: float | None = None
         self._jump_note = ""
@@ -339,6 +340,7 @@ class TeachingSession:
             self._recorder.clear()
             self._trail.clear()
             self._track.clear()
+            self._fused = None
             self.record_started_t, self.finished_t = t, None
             if pose is not None:
                 self._recorder.add(t, pose)
@@ -366,6 +368,7 @@ class TeachingSession:
             self._recorder.clear()
             self._trail.clear()
             self._track.clear()
+            self._fused = None
             self._pending = None
             self._polygon = None
             self._line = None
@@ -730,22 +733,19 @@ class TeachingSession:
         if source is BorderSource.MARKER_TRAIL:
             return self._trail.points
         if len(self._trail) < 3:
+            # No target positions (an interface that shows none, or the cube never seen while
+            # recording): the robot's path is all there is.
             return self._recorder.path
-        return fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion)
+        # Fused once per recording: the open-curve test, the border and every variant use it.
+        key = (len(self._trail), len(self._track))
+        if self._fused is None or self._fused[0] != key:
+            self._fused = (key, fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion))
+        return self._fused[1]
 
     def _polygon_or_reason(self, source: BorderSource) -> FloatArray | str:
         if self.finished_t is None:
             return "recording not finished"
-        if source is BorderSource.ROBOT_PATH:
-            path = self._recorder.path
-        elif source is BorderSource.MARKER_TRAIL:
-            path = self._trail.points
-        elif len(self._trail) < 3:
-            # No target positions (an interface that shows none, or the cube never seen while
-            # recording): the robot's path is all there is.
-            path = self._recorder.path
-        else:
-            path = fuse_border_path(self._trail.points, self._trail.times, self.track, self.config.fusion)
+        path = self._path_for(source)
         what = _SOURCE_NAMES[source]
         cfg = self.config
         ends = trim_closing_overshoot(path, cfg.close_loop_distance_m)
