@@ -212,6 +212,19 @@ def _fsync_dir(folder: Path) -> None:
             os.close(fd)
 
 
+def _write_synced(path: Path, data: bytes, mode: int) -> None:
+    """Write ``data`` to ``path`` (created or truncated) and fsync it; OSError as raised."""
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, mode)
+    try:
+        view = memoryview(data)
+        while view:  # os.write may write less than asked
+            n = os.write(fd, view)
+            view = view[n:]
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def write_transaction(files: list[tuple[Path, bytes]], journal: Path, remove: tuple[Path, ...] = ()) -> None:
     """Write ``files`` (in order; the last one is the commit point, the registry) so that either
     all of them or none are replaced, then delete the files ``remove`` names (outputs the new
@@ -227,15 +240,7 @@ def write_transaction(files: list[tuple[Path, bytes]], journal: Path, remove: tu
                 raise OutputError(f"{final}: not writable (permission or immutable flag); nothing written")
             tmp = _tmp_name(final)
             try:
-                fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, mode)
-                try:
-                    view = memoryview(data)
-                    while view:
-                        n = os.write(fd, view)
-                        view = view[n:]
-                    os.fsync(fd)
-                finally:
-                    os.close(fd)
+                _write_synced(tmp, data, mode)
             except OSError as exc:
                 with contextlib.suppress(OSError):
                     tmp.unlink()
@@ -243,12 +248,7 @@ def write_transaction(files: list[tuple[Path, bytes]], journal: Path, remove: tu
             written.append((tmp, final))
         doc = {"renames": [[str(t), str(f)] for t, f in written], "removes": [str(f) for f in remove]}
         try:
-            fd = os.open(journal, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, mode)
-            try:
-                os.write(fd, json.dumps(doc).encode())
-                os.fsync(fd)
-            finally:
-                os.close(fd)
+            _write_synced(journal, json.dumps(doc).encode(), mode)
         except OSError as exc:
             with contextlib.suppress(OSError):
                 journal.unlink()
