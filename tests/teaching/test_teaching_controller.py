@@ -40,6 +40,19 @@ def test_turn_mode_turns_on_the_spot_with_deadband() -> None:
     assert tiny.omega == 0.0 and tiny.v == 0.0
 
 
+def test_keep_off_backs_away_from_a_cube_put_down_close_by_and_never_otherwise() -> None:
+    near = CFG.keep_off_range_m - 0.1
+    c = desired_command([near, 0.0], FollowMode.TURN, CFG)
+    assert c.v == pytest.approx(-min(CFG.back_off_speed_m_s, CFG.gain_v * 0.1)) and c.omega == 0.0
+    # Facing it first: a cube off to the side is turned to before the robot backs.
+    assert desired_command([0.0, near], FollowMode.TURN, CFG).v == 0.0
+    assert desired_command([CFG.keep_off_range_m + 0.05, 0.0], FollowMode.TURN, CFG).v == 0.0
+    # Following never backs; switched off (0), keep-off only turns.
+    assert desired_command([0.2, 0.0], FollowMode.FOLLOW, CFG).v == 0.0
+    off = ControllerConfig(keep_off_range_m=0.0)
+    assert desired_command([near, 0.0], FollowMode.TURN, off).v == 0.0
+
+
 def test_stop_mode_and_lost_target_give_zero() -> None:
     assert desired_command([2.0, 0.0], FollowMode.STOP, CFG).is_zero
     assert desired_command(None, FollowMode.FOLLOW, CFG).is_zero

@@ -248,6 +248,53 @@ def test_a_robot_turning_after_a_person_who_walks_on_round_the_corner_is_not_a_l
     assert float(np.min(np.hypot(out[:, 0] - pivot[0], out[:, 1] - pivot[1]))) > 0.1
 
 
+def _led_round(pivot: tuple[float, float], arc_end_deg: float, creep_m_s: float = 0.0,
+               standing_s: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A cube carried along y = 0 to 0.5 m past ``pivot``, where the robot has stopped, then swung
+    round the robot at 0.5 m (to ``arc_end_deg``) and carried up x = 2. During the 4 s turn the
+    robot first turns ``standing_s`` on the spot, then creeps forward at ``creep_m_s``."""
+    px, py = pivot
+    edge1 = [(x, 0.0) for x in np.linspace(0.0, px + 0.5, 51)]
+    arc = [(px + 0.5 * math.cos(a), py + 0.5 * math.sin(a))
+           for a in np.linspace(0.05, math.radians(arc_end_deg), 20)]
+    y0 = arc[-1][1] + 0.05
+    edge2 = [(2.0, y) for y in np.linspace(y0, y0 + 1.5, 30)]
+    trail = np.array(edge1 + arc + edge2)
+    n1, n2 = len(edge1), len(arc)
+    t_turn = n1 * 0.1 + 2.0
+    tt = np.concatenate([np.arange(n1) * 0.1, t_turn + np.arange(n2) * 0.2,
+                         t_turn + n2 * 0.2 + np.arange(len(edge2)) * 0.1])
+    t_end = t_turn + n2 * 0.2
+    track = []
+    x, y, th = 0.0, 0.0, 0.0
+    for t in np.arange(0.0, tt[-1] + 0.05, 0.05):
+        if t < t_turn:  # driving onto the spot
+            f = min(1.0, 0.4 * t / math.hypot(px, py))
+            x, y = f * px, f * py
+        elif t < t_end:
+            th = (t - t_turn) / (t_end - t_turn) * math.pi / 2
+            if t - t_turn > standing_s:
+                x += creep_m_s * 0.05 * math.cos(th)
+                y += creep_m_s * 0.05 * math.sin(th)
+        else:
+            y = min(y + 0.02, y0 + 1.5)
+        track.append((t, x, y, th))
+    return trail, tt, np.array(track)
+
+
+def test_a_follower_standing_off_the_trail_that_turned_after_the_cube_is_not_a_led_corner() -> None:
+    """The robot stopped 0.15 m off the line short of a walked corner (a T's bar end) and turned
+    after the cube going round it, a third of the turn standing: before, within 0.2 m of the
+    trail that read as led and the fused path cut the corner through the robot's spot."""
+    pivot = (1.85, 0.15)
+    trail, tt, track = _led_round(pivot, 72.0, creep_m_s=0.05, standing_s=1.5)
+    out = fuse_border_path(trail, tt, track, FusionConfig(blend_m=0.0))
+    assert float(np.min(np.hypot(out[:, 0] - pivot[0], out[:, 1] - pivot[1]))) > 0.1
+    # Standing through the whole turn there, it is a led corner (a guided corner after a short edge).
+    led = fuse_border_path(trail, tt, _led_round(pivot, 72.0)[2], FusionConfig(blend_m=0.0))
+    assert float(np.max(led[:, 0])) < 2.05
+
+
 def test_the_fused_path_averages_the_trail_with_the_robot_path_where_they_run_together() -> None:
     """A trail wandering 3 cm either side of the line y = 0, the robot's path on the line: the
     fused path is nearer the line. Where the robot cut a corner 0.2 m inside, the trail's corner
@@ -354,6 +401,27 @@ def test_robot_closes_in_at_an_acute_corner_when_both_wait() -> None:
     gap = float(cube[0] - pose.x)
     assert gap < 0.45 - 0.05
     assert gap >= cfg.controller.min_stop_distance_m - 0.02
+    assert s.state is TeachingState.RECORD
+
+
+def test_robot_does_not_close_in_on_a_cube_carried_round_it() -> None:
+    """A person who overshot a corner walks back round the robot, the cube 0.42 m from it on
+    an arc, slower than the stall time: no deadlock, so the robot only turns (creeping closer
+    would also spoil the turn on the spot that marks a corner it was led round)."""
+    iface = ScriptedInterface()
+    cfg = TeachingConfig()
+    s = TeachingSession(iface, MOUNT, cfg, prior=PRIOR)
+    pose = Pose2D(1.0, 1.0, math.pi / 2)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    dt = 0.1
+    for k in range(150):  # 15 s for a quarter turn round the robot
+        a = math.pi / 2 + (math.pi / 2) * k / 150
+        cube = np.array([1.0 + 0.42 * math.cos(a), 1.0 + 0.42 * math.sin(a)])
+        iface.set_target(target_for(pose, cube))
+        c = s.step(k * dt, pose, None).command
+        pose = Pose2D(pose.x + c.v * math.cos(pose.theta) * dt, pose.y + c.v * math.sin(pose.theta) * dt,
+                      pose.theta + c.omega * dt)
+    assert math.hypot(pose.x - 1.0, pose.y - 1.0) < 0.01
     assert s.state is TeachingState.RECORD
 
 

@@ -53,6 +53,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="run the main trials under all three teacher styles, --teacher's first (on with --full)")
     p.add_argument("--interface", choices=("markers", "ideal"), default=None,
                    help="the interface of every trial (default: the scenarios', markers); ideal skips rendering")
+    p.add_argument("--seed-offset", type=int, default=0, metavar="N",
+                   help="add N to every trial's seed: the same borders and start poses with other noise and "
+                   "other choices of the simulated person (a held-out check; the report's figures use 0)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--make-dataset", type=Path, default=None, metavar="DIR",
@@ -154,6 +157,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         pace=args.pace or args.full,
         pace_trials=args.pace_trials,
         overrides={"interface": args.interface} if args.interface else {},
+        seed_offset=args.seed_offset,
     )
     result = evaluate(options)
     _print_headline(result.summary, result.main_wall_time_s, len(result.main))

@@ -38,8 +38,10 @@ class EvaluationOptions:
     """What to run. ``styles``: the teacher styles of the main trials (the first one is also the
     style of the sweep and the ablation); ``pace``: the pace sweep (walk and novice); ``maps``:
     names (``border_04m``) or lengths (``4``) to restrict to, empty for all; ``overrides``:
-    scenario overrides applied to every trial (e.g. ``{"interface": "ideal"}``); ``command``: the
-    command line, echoed in the report."""
+    scenario overrides applied to every trial (e.g. ``{"interface": "ideal"}``); ``seed_offset``:
+    added to every trial's seed (the same borders and start poses with other noise and other
+    draws of the teacher: a held-out check of the defaults); ``command``: the command line,
+    echoed in the report."""
 
     out: Path
     trials: int = 5
@@ -57,6 +59,7 @@ class EvaluationOptions:
     styles: tuple[TeacherStyle, ...] = (TeacherStyle.WALK,)
     pace: bool = False
     pace_trials: int = 1
+    seed_offset: int = 0
 
     def __post_init__(self) -> None:
         if self.trials < 1:
@@ -105,6 +108,14 @@ def _is_length(w: str, m: DatasetMap) -> bool:
         return abs(float(w.rstrip("m")) - m.target_length_m) < 1e-6
     except ValueError:
         return False
+
+
+def _reseeded(tasks: list[TrialTask], offset: int) -> list[TrialTask]:
+    """``tasks`` with each trial's seed shifted by ``offset`` (none when 0)."""
+    if not offset:
+        return tasks
+    return [dataclasses.replace(t, overrides=deep_merge(t.overrides, {"seed": t.map.trial(t.trial).seed + offset}))
+            for t in tasks]
 
 
 def _with_overrides(tasks: list[TrialTask], overrides: Mapping[str, Any]) -> list[TrialTask]:
@@ -156,6 +167,7 @@ def evaluate(
         base = deep_merge({"teacher": {"style": style.value}}, options.overrides)
         tasks += [dataclasses.replace(t, config=style.value)
                   for t in _with_overrides(main_tasks(chosen, options.trials), base)]
+    tasks = _reseeded(tasks, options.seed_offset)
     load0 = _load_average()
     t0 = clock()
     records = run_tasks(tasks, workers=workers, progress=options.progress, description="main trials")
@@ -171,6 +183,7 @@ def evaluate(
     if options.pace:
         pt = [dataclasses.replace(t, overrides=deep_merge(t.overrides, options.overrides))
               for t in pace_tasks(chosen, options.pace_trials)]
+        pt = _reseeded(pt, options.seed_offset)
         t1 = clock()
         pace = run_tasks(pt, workers=workers, progress=options.progress, description="pace sweep", known=known)
         extra_wall += clock() - t1
@@ -178,7 +191,7 @@ def evaluate(
     first = deep_merge({"teacher": {"style": options.styles[0].value}}, options.overrides)
     ablation: list[TrialRecord] = []
     if options.ablation:
-        at = _with_overrides(ablation_tasks(chosen, options.ablation_trials), first)
+        at = _reseeded(_with_overrides(ablation_tasks(chosen, options.ablation_trials), first), options.seed_offset)
         t2 = clock()
         ablation = run_tasks(at, workers=workers, progress=options.progress, description="noise sources",
                              known=known)
@@ -186,7 +199,7 @@ def evaluate(
         known.update(records_by_key(at, ablation))
     sweep: list[TrialRecord] = []
     if options.sweep:
-        st = _with_overrides(sweep_tasks(chosen, options.sweep_trials), first)
+        st = _reseeded(_with_overrides(sweep_tasks(chosen, options.sweep_trials), first), options.seed_offset)
         t3 = clock()
         sweep = run_tasks(st, workers=workers, progress=options.progress, description="sweep", known=known)
         extra_wall += clock() - t3
@@ -195,6 +208,7 @@ def evaluate(
     cpu = sum(r.cpu_time_s for r in records if math.isfinite(r.cpu_time_s))
     run: dict[str, Any] = {
         "command": options.command,
+        "seed_offset": options.seed_offset,
         "main_wall_time_s": round(main_wall, 1),
         "extra_wall_time_s": round(extra_wall, 1),
         "workers": workers,

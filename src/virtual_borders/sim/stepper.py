@@ -203,6 +203,8 @@ class SteppedSimulation:
             view,
             rng_teacher,
             robot_stop_m=sc.teaching.controller.stop_distance_m,
+            robot_keep_off_m=sc.teaching.controller.keep_off_range_m,
+            robot_radius_m=sc.robot.radius_m,
             cancel_at_s=sc.cancel_at_s,
             free_at=free_at,
             kind=sc.kind,

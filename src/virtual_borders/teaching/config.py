@@ -80,12 +80,22 @@ class ControllerConfig:
     robot_radius_m: float = 0.18
     obstacle_margin_m: float = 0.05
     # While recording, a robot that has stood for ``TeachingConfig.stall_after_s`` with the target
-    # inside the stop distance comes closer, down to this (an acute corner: the person waits for
-    # the robot, the robot for the person). Not below what the camera still sees.
+    # held still (within ``still_distance_m``) that long inside the stop distance comes closer,
+    # down to this (an acute corner: the person waits for the robot, the robot for the person).
+    # Not below what the camera still sees.
     min_stop_distance_m: float = 0.35
+    # In KEEP_OFF the robot backs straight away from a target nearer than this (at
+    # ``back_off_speed_m_s`` at most, within the obstacle guard): it makes room for the person
+    # to put the cube down in a small area the robot stands in, and it sees the cube's side from
+    # there (the default mount sees the cube's front at 40° below the line of sight, within the
+    # marker interface's 50°; at the edge of the view, 0.42 m, it would be 48°). 0: off.
+    keep_off_range_m: float = 0.55
+    back_off_speed_m_s: float = 0.1
 
     def __post_init__(self) -> None:
-        _check_positive(self, allow_zero=("stop_distance_m", "heading_deadband_rad", "obstacle_margin_m"))
+        _check_positive(
+            self, allow_zero=("stop_distance_m", "heading_deadband_rad", "obstacle_margin_m", "keep_off_range_m")
+        )
         if self.min_stop_distance_m > self.stop_distance_m and self.stop_distance_m > 0:
             raise ConfigError(
                 f"ControllerConfig.min_stop_distance_m: expected <= stop_distance_m = {self.stop_distance_m}, "
@@ -101,9 +111,10 @@ class FusionConfig:
     A corner is a turn of the robot's heading by at least ``min_turn_rad`` within
     ``pivot_travel_m`` of travel, at least ``min_in_place_fraction`` of it made below
     ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
-    cube's trail, while the cube stayed within ``max_reach_m`` of it, on an arc (the 90th
-    percentile of its distance from the robot at most ``max_arc_ratio`` times the 10th), and its
-    bearing turned by at least ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
+    cube's trail (``far_on_trail_m`` for a turn made mostly standing), while the cube stayed
+    within ``max_reach_m`` of it, on an arc (the 90th percentile of its distance from the robot
+    at most ``max_arc_ratio`` times the 10th), and its bearing turned by at least
+    ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
     nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
     position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
 
@@ -115,9 +126,14 @@ class FusionConfig:
     pivot_travel_m: float = 0.3
     still_speed_m_s: float = 0.03
     min_in_place_fraction: float = 0.33
+    on_trail_m: float = 0.1
     # Where an edge after a led corner is shorter than the swing's radius the cube's arc ends
-    # past the next corner, and the robot stands there up to ~0.18 m from the trail.
-    on_trail_m: float = 0.2
+    # past the next corner, and the robot stands there up to ~0.18 m from the trail: a pivot
+    # up to this far off counts when at least ``far_in_place_fraction`` of the turn was made
+    # standing. In simulation such corners turned 44-59 % standing; a follower that stopped
+    # 0.13-0.2 m short of a walked corner and turned after the person, 35 %.
+    far_on_trail_m: float = 0.2
+    far_in_place_fraction: float = 0.4
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner

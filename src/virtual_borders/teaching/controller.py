@@ -40,7 +40,8 @@ _RESTART_DT_S = 0.1
 
 class FollowMode(Enum):
     """STOP: come to rest. FOLLOW: drive towards the target and halt at the stop distance.
-    TURN: turn on the spot to face the target (the paper's Keep Off behaviour)."""
+    TURN: turn on the spot to face the target (the paper's Keep Off behaviour), backing away
+    from one nearer than ``keep_off_range_m``."""
 
     STOP = "stop"
     FOLLOW = "follow"
@@ -61,10 +62,13 @@ def desired_command(
     rng = math.hypot(x, y)
     bearing = math.atan2(y, x) if rng > 0 else 0.0
     v = 0.0
+    # Off-axis targets slow the robot so it turns first instead of sweeping a wide arc.
+    alignment = max(0.0, 1.0 - abs(bearing) / config.turn_in_place_bearing_rad)
     if mode is FollowMode.FOLLOW:
-        # Off-axis targets slow the robot so it turns first instead of sweeping a wide arc.
-        alignment = max(0.0, 1.0 - abs(bearing) / config.turn_in_place_bearing_rad)
         v = min(config.v_max, config.gain_v * max(0.0, rng - stop)) * alignment
+    elif mode is FollowMode.TURN and rng < config.keep_off_range_m:
+        # Make room: back away from a cube put down close by, facing it.
+        v = -min(config.back_off_speed_m_s, config.gain_v * (config.keep_off_range_m - rng)) * alignment
     omega = _clamp(config.gain_omega * bearing, config.omega_max)
     if v == 0.0 and abs(bearing) < config.heading_deadband_rad:
         omega = 0.0

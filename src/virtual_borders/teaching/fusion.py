@@ -13,11 +13,13 @@ teaches:
 
 On the straight parts both agree: the cube is on the line, ahead of the robot. They differ only
 at corners, and there the robot's own motion tells the two apart. A robot that was led round a
-corner *turned on the spot at a place the cube itself had passed*: most of its turn was made
-standing (``min_in_place_fraction`` of it below ``still_speed_m_s``), it stood within
-``on_trail_m`` of the trail, and meanwhile the cube went round it on an arc (its distance from
-the robot kept within ``max_arc_ratio``). A robot chasing a person who walks the line turns as it drives and
-cuts inside the corner, away from the trail.
+corner *turned on the spot at a place the cube itself had passed*, while the cube went round
+it on an arc (its distance from the robot kept within ``max_arc_ratio``): most of its turn was
+made standing (``min_in_place_fraction`` of it below ``still_speed_m_s``) within ``on_trail_m``
+of the trail, or up to ``far_on_trail_m`` off it when it stood through ``far_in_place_fraction``
+of the turn (a guided corner after an edge shorter than the swing's radius).
+A robot chasing a person who walks the line turns as it drives and cuts inside the corner, away
+from the trail; one that stopped short of a walked corner turns after the person off the trail.
 
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
@@ -29,7 +31,7 @@ nearest to the robot's final position.
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
 spot at a corner of a walked line is read as led there, so that corner is where it stood (within
-``on_trail_m`` of the trail, so the error is at most that).
+``on_trail_m`` of the trail, or ``far_on_trail_m``, so the error is at most that).
 """
 
 from __future__ import annotations
@@ -111,9 +113,9 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         # Carried round the robot, the cube keeps about its distance from it (an arc); a person
         # walking on along the next edge while the robot turns after it (it stopped short of a
         # corner, or the person overshot one and came back) draws away from it instead.
-        arc = (
-            float(np.percentile(ranges, 90)) <= config.max_arc_ratio * float(np.percentile(ranges, 10))
-            if len(rel) >= 3 else False
+        arc_ratio = (
+            float(np.percentile(ranges, 90)) / max(float(np.percentile(ranges, 10)), 1e-9)
+            if len(rel) >= 3 else math.inf
         )
         robot_turn = float(abs(th[hi] - th[lo]))
         # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
@@ -121,13 +123,12 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         dth = np.abs(np.diff(th[lo : hi + 1]))
         standing = ds / np.maximum(np.diff(t[lo : hi + 1]), 1e-6) < config.still_speed_m_s
         in_place = float(np.sum(dth[standing])) / max(float(np.sum(dth)), 1e-12)
-        if (
-            in_place >= config.min_in_place_fraction
-            and near <= config.on_trail_m
-            and reach <= config.max_reach_m
-            and arc
-            and sweep >= config.min_sweep_fraction * robot_turn
-        ):
+        led = in_place >= config.min_in_place_fraction and arc_ratio <= config.max_arc_ratio and (
+            near <= config.on_trail_m
+            or (near <= config.far_on_trail_m and in_place >= config.far_in_place_fraction)
+        )
+        round_it = reach <= config.max_reach_m and sweep >= config.min_sweep_fraction * robot_turn
+        if led and round_it:
             if swings and first <= swings[-1].last:  # overlapping turns: one corner
                 prev = swings.pop()
                 first = prev.first

@@ -307,6 +307,7 @@ class TeachingSession:
         self._coast = (0.0, 0.0)
         self._last_command = STOP
         self._progress_anchor: tuple[float, Pose2D] | None = None
+        self._target_anchor: tuple[float, FloatArray] | None = None
         self._stalled = False
         self._close_in = False
         self._pending: TaughtBorder | None = None
@@ -341,6 +342,7 @@ class TeachingSession:
             self._trail.clear()
             self._track.clear()
             self._fused = None
+            self._target_anchor = None
             self.record_started_t, self.finished_t = t, None
             if pose is not None:
                 self._recorder.add(t, pose)
@@ -394,6 +396,9 @@ class TeachingSession:
             self._target_map, self._target_t = point, t
             if self.state is TeachingState.RECORD:
                 self._trail.add(t, point)
+                anchor = self._target_anchor
+                if anchor is None or math.hypot(*(point - anchor[1])) > self.config.still_distance_m:
+                    self._target_anchor = (t, point)
             elif self.state is TeachingState.KEEP_OFF:
                 self._keepoff_obs = KeepOffObservation(t, pose, target.position_robot, target.distance)
         visible = self._target_t is not None and t - self._target_t <= self.config.target_lost_timeout_s
@@ -413,8 +418,12 @@ class TeachingSession:
         cfg = self.config.controller
         if self.state is TeachingState.RECORD and target is not None:
             rng = math.hypot(float(target[0]), float(target[1]))
-            if rng > cfg.stop_distance_m:
-                self._close_in = False  # the person moved on
+            anchor = self._target_anchor
+            held = anchor is not None and t - anchor[0] >= self.config.stall_after_s
+            if rng > cfg.stop_distance_m or not held:
+                # The person moved on, or carries the cube round the robot (an overshot corner
+                # walked back round it): no deadlock, and creeping would spoil the turn on the spot.
+                self._close_in = False
             elif self._stalled:
                 self._close_in = True  # both waiting at a corner: come closer
             if self._close_in:

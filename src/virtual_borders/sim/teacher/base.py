@@ -442,6 +442,8 @@ class Teacher:
         view: ViewCone,
         rng: np.random.Generator,
         robot_stop_m: float = 0.5,
+        robot_keep_off_m: float = 0.0,
+        robot_radius_m: float = 0.18,
         cancel_at_s: float | None = None,
         free_at: Callable[[FloatArray], bool] | None = None,
         kind: str = "polygon",
@@ -460,6 +462,10 @@ class Teacher:
         self.cancel_at_s = cancel_at_s
         hold = config.corner_hold_m if config.corner_hold_m is not None else robot_stop_m + 0.01
         self.hold_m = max(hold, view.min_range_m)
+        # Showing the side, a person waits for a robot that backs away from a cube nearer than
+        # ``robot_keep_off_m`` (it makes room) instead of pushing the cube under its camera.
+        self._keep_off_view = dataclasses.replace(view, min_range_m=max(view.min_range_m, robot_keep_off_m - 0.05))
+        self._robot_radius_m = robot_radius_m
         self._free_at = free_at
         self._rng = rng
         self._orientations = {c: self._base_orientation(cube, c, colour_ids) for c in Colour}
@@ -629,10 +635,11 @@ class Teacher:
             desired = self._keep_off_point
         else:
             desired = self._pos
-        target = self.view.clamp(robot, desired)
+        showing_side = self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD)
+        target = (self._keep_off_view if showing_side else self.view).clamp(robot, desired)
         # Red for a line is carried from the hold past the line's end (perhaps in a wall) along
         # the floor, where the robot keeps seeing it.
-        showing_line_side = not self.path.closed and self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD)
+        showing_line_side = not self.path.closed and showing_side
         if self.holds_on_free_floor or showing_line_side:
             target = self._on_free_floor(robot, target)
         self._walk_to(target, dt)
@@ -781,13 +788,14 @@ class Teacher:
         """A point clearly on the keep-off side, as the README tells a person: about
         ``keep_off_offset_m`` from the border, or as far in as a small area allows (its middle),
         and of those points the one nearest the cube (the robot stands at the border's first
-        vertex and turns towards it); far enough from the robot that the camera sees the cube's
-        side, not mostly its top, and on free floor."""
+        vertex and turns towards it), on free floor. Where the robot already stands that far
+        from such a point that the camera sees the cube's side, not mostly its top, that point;
+        else (the robot stands in a small area) the deepest point off the robot's disc: the
+        robot backs away as the person comes."""
         if not self.path.closed:
             return self._choose_line_keep_off_point(robot)
         assert self._pos is not None
         cfg = self.config
-        min_gap = self.view.min_range_m + 0.15
         path = self.path
         inside = self.keep_off is KeepOffSide.INSIDE
         n_one = path.index(path.length)
@@ -795,20 +803,24 @@ class Teacher:
         noise = cfg.keep_off_noise_m * self._normal(2)
         normals = path.inward[idx] if inside else -path.inward[idx]
         cands = np.vstack([path.points[idx] + cfg.keep_off_offset_m * f * normals + noise
-                           for f in (1.0, 0.8, 0.65, 0.5, 0.35)])
-        ok = np.array([
-            point_in_polygon(p, path.polygon) == inside and float(np.hypot(*(p - robot))) >= min_gap
-            for p in cands
-        ], dtype=bool)
-        cands = cands[ok]
+                           for f in (1.0, 0.8, 0.65, 0.5, 0.35, 0.2)])
+        cands = cands[np.array([point_in_polygon(p, path.polygon) == inside for p in cands], dtype=bool)]
         if len(cands):
             clear = point_segment_distances(cands, path.polygon)
+            gap = np.hypot(*(cands - robot).T)
+            near = np.hypot(*(cands - self._pos).T)
             # A person puts the cube about the offset in, or as far in as the area allows.
             enough = min(cfg.keep_off_offset_m, float(clear.max())) * 0.8
-            good = cands[clear >= enough]
-            for k in np.argsort(np.hypot(*(good - self._pos).T))[:200]:
-                if self._standable(good[k]):
-                    return np.asarray(good[k], dtype=np.float64)
+            seen = (clear >= enough) & (gap >= self.view.min_range_m + 0.15)
+            if not seen.any():
+                # Off the robot's disc, with a hand's breadth to spare.
+                off_robot = gap >= self._robot_radius_m + 0.5 * self.cube.size_m + 0.1
+                if off_robot.any():
+                    deepest = float(clear[off_robot].max())
+                    seen = off_robot & (clear >= 0.8 * deepest)
+            for k in np.flatnonzero(seen)[np.argsort(near[seen])][:200]:
+                if self._standable(cands[k]):
+                    return np.asarray(cands[k], dtype=np.float64)
         if inside:
             return interior_point(path.polygon)
         return path.points[0] - 0.3 * path.inward[0]
