@@ -75,3 +75,11 @@ def test_evaluate_all_styles_with_the_ideal_interface(tmp_path: Path, capsys: py
     with (out / "results.csv").open(newline="", encoding="utf-8") as fh:
         configs = {r["config"] for r in csv.DictReader(fh)}
     assert configs == {"walk", "guide", "novice"}
+
+
+def test_a_seed_offset_runs_the_same_trials_with_other_seeds(tmp_path: Path) -> None:
+    m = select_maps(load_dataset(), ["4"])[0]
+    out = evaluate(EvaluationOptions(out=tmp_path / "eval", trials=2, workers=1, maps=("4",), progress=False,
+                                     plots=False, overrides={"interface": "ideal"}, seed_offset=7000))
+    assert [r.seed for r in out.main] == [m.trial(1).seed + 7000, m.trial(2).seed + 7000]
+    assert out.summary["run"]["seed_offset"] == 7000

@@ -37,10 +37,3 @@ def test_the_run_states_the_real_time_factor_three_ways(tmp_path: Path) -> None:
     # The pool's figure counts the whole main phase (here one trial in this process).
     assert 0 < run["real_time_factor_pool"] <= run["real_time_factor"] + 0.01
 
-
-def test_a_seed_offset_runs_the_same_trials_with_other_seeds(tmp_path: Path) -> None:
-    m = select_maps(load_dataset(), ["4"])[0]
-    out = evaluate(EvaluationOptions(out=tmp_path / "eval", trials=2, workers=1, maps=("4",), progress=False,
-                                     plots=False, overrides={"interface": "ideal"}, seed_offset=7000))
-    assert [r.seed for r in out.main] == [m.trial(1).seed + 7000, m.trial(2).seed + 7000]
-    assert out.summary["run"]["seed_offset"] == 7000

@@ -314,6 +314,21 @@ def test_the_fused_path_averages_the_trail_with_the_robot_path_where_they_run_to
     assert np.hypot(*(on[corner] - off[corner])) < 0.005
 
 
+def test_within_the_full_band_the_fused_path_is_the_midpoint_of_the_trail_and_the_robot_path() -> None:
+    """A trail 5 cm beside the robot's path all along (the localization error of two moments):
+    within blend_full_m the fused path runs halfway between; with no full band, a quarter."""
+    x = np.linspace(0.0, 2.0, 81)
+    trail = np.column_stack([x, np.full_like(x, 0.05)])
+    tt = np.arange(len(trail)) * 0.1
+    track = np.array([(t, min(2.0, 0.2 * t), 0.0, 0.0) for t in np.arange(0.0, 12.0, 0.05)])
+    mid = fuse_border_path(trail, tt, track, FusionConfig(blend_m=0.12, blend_full_m=0.06))
+    assert np.allclose(mid[:, 1], 0.025, atol=1e-9)
+    taper = fuse_border_path(trail, tt, track, FusionConfig(blend_m=0.1, blend_full_m=0.0))
+    assert np.allclose(taper[:, 1], 0.05 - 0.5 * 0.5 * 0.05, atol=1e-9)
+    with pytest.raises(ConfigError, match="blend_full_m"):
+        FusionConfig(blend_m=0.05, blend_full_m=0.06)
+
+
 def test_border_variants_include_every_source() -> None:
     run = simulate_teaching(BORDER, np.array([2.0, 2.0]), prior=PRIOR)
     variants = run.session.border_variants()

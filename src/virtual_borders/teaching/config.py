@@ -139,10 +139,13 @@ class FusionConfig:
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner
     # while the robot turns after it from where it stopped draws 1.8-2.4.
     max_arc_ratio: float = 1.5
-    # Where the robot's path runs within this of the fused path the two are averaged (0: off).
-    # On the 50 evaluation trials per style it raised guide's mean region IoU by 0.006 (no trial
-    # worse by more than 0.001) and left walk's unchanged (every trial within 0.004).
-    blend_m: float = 0.08
+    # Where the robot's path runs within ``blend_full_m`` of the fused path the two are averaged,
+    # tapering to nothing at ``blend_m`` (0: off): two observations of one line, each with the
+    # localization error of its own moment. Chosen on a development set (the evaluation's trials
+    # with other seeds, ``vborders evaluate --seed-offset 7000``): against 0.08 m with no full
+    # band it raised guide's mean region IoU by 0.009 and lowered walk's by 0.001, novice's by 0.002.
+    blend_m: float = 0.12
+    blend_full_m: float = 0.06
     search_m: float = 1.0
     # The trail observed during the turn is cut, less this fraction of the turn at either end.
     turn_trim: float = 0.05
@@ -150,7 +153,11 @@ class FusionConfig:
     end_snap_m: float = 0.3
 
     def __post_init__(self) -> None:
-        _check_positive(self, allow_zero=("turn_trim", "blend_m"))
+        _check_positive(self, allow_zero=("turn_trim", "blend_m", "blend_full_m"))
+        if self.blend_m > 0 and self.blend_full_m > self.blend_m:
+            raise ConfigError(
+                f"FusionConfig.blend_full_m: expected <= blend_m = {self.blend_m}, got {self.blend_full_m!r}"
+            )
         if not 0.0 <= self.turn_trim < 0.5:
             raise ConfigError(f"FusionConfig.turn_trim: expected a fraction in [0, 0.5), got {self.turn_trim!r}")
         for name in ("min_in_place_fraction", "min_sweep_fraction"):

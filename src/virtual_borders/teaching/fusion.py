@@ -152,15 +152,16 @@ def fuse_border_path(
     swings = find_swings(p, tt, tr, cfg)
     fused = _cut_swings(p, swings, cfg) if swings else p.copy()
     fused = _end_where_the_robot_stopped(fused, tr, cfg)
-    return _blend_with_track(fused, tr[:, 1:3], cfg.blend_m) if cfg.blend_m > 0 else fused
+    return _blend_with_track(fused, tr[:, 1:3], cfg.blend_m, cfg.blend_full_m) if cfg.blend_m > 0 else fused
 
 
-def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float) -> FloatArray:
-    """Where the robot's path runs along the fused path (within ``blend_m``), the two are two
-    observations of one line: the cube's, with the person's hand wandering, and the robot's,
-    which follows the cube with a lag that smooths that wander out. Each point moves towards the
-    nearest point of the robot's path by half the gap, tapering to nothing at ``blend_m``, so the
-    corners where the two part (a follower cutting a walked corner) stay the trail's."""
+def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float, full_m: float = 0.0) -> FloatArray:
+    """Where the robot's path runs along the fused path, the two are two observations of one
+    line: the cube's, with the person's hand wandering, and the robot's, which follows the cube
+    with a lag that smooths that wander out; each carries the localization error of its own
+    moment. Each point within ``full_m`` of the robot's path moves to the midpoint with its
+    nearest point, and the move tapers to nothing at ``blend_m``, so the corners where the two
+    part (a follower cutting a walked corner) stay the trail's."""
     if len(track) < 2 or len(path) == 0:
         return path
     a, b = track[:-1], track[1:]
@@ -176,7 +177,7 @@ def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float) -> Fl
         k = np.argmin(d, axis=1)
         rows = np.arange(len(p))
         near, dist = q[rows, k], d[rows, k]
-        w = 0.5 * np.clip(1.0 - dist / blend_m, 0.0, 1.0)
+        w = 0.5 * np.clip((blend_m - dist) / max(blend_m - full_m, 1e-9), 0.0, 1.0)
         out[lo : lo + chunk] = p + w[:, None] * (near - p)
     return out
 
