@@ -123,6 +123,25 @@ def test_agreeing_indications_are_done() -> None:
     assert s.border is not None and s.border.side is KeepOffSide.INSIDE
 
 
+def test_keep_off_backs_away_from_a_close_cube_and_ends_when_the_robot_cannot_move() -> None:
+    """The cube put down 0.4 m ahead: the robot is told to back away from it. A robot blocked
+    behind stays where it is; that counts as standing still, so the keep-off still ends (before,
+    the backing command alone kept it 'moving' for ever)."""
+    iface = ScriptedInterface()
+    cfg = TeachingConfig(done_after_still_s=1.0, back_off=False)
+    s, t = _recorded(iface, cfg)
+    pose = Pose2D(1.0, 1.0, math.pi / 4)
+    iface.push(Event(EventKind.FINISH, t))
+    iface.set_target(target_for(pose, np.array([1.0 + 0.4 * math.cos(math.pi / 4), 1.0 + 0.4 * math.sin(math.pi / 4)])))
+    speeds = []
+    for k in range(60):
+        speeds.append(s.step(t + 0.1 * k, pose, None).command.v)
+        if s.outcome is not None:
+            break
+    assert min(speeds) < -0.01  # backing away
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
+
+
 def test_genuine_self_intersection_fails_with_the_crossing_named() -> None:
     eight = np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 2.0]])  # a bow tie of two 1 m² lobes
     path = np.vstack([np.linspace(a, b, 50) for a, b in zip(eight, np.roll(eight, -1, axis=0))])

@@ -716,9 +716,11 @@ class TeachingSession:
             return False
         cfg = self.config
         anchor = self._still_anchor
+        # A command to back away from a cube put down close by does not count as moving: a robot
+        # blocked behind (or a base that does not answer) stays put, and the keep-off ends.
         moving = (
             anchor is None
-            or abs(command.v) > cfg.still_speed_eps
+            or command.v > cfg.still_speed_eps
             or abs(command.omega) > cfg.still_omega_eps
             or math.hypot(pose.x - anchor.x, pose.y - anchor.y) > cfg.still_distance_m
             or abs(wrap_angle(pose.theta - anchor.theta)) > cfg.still_angle_rad
