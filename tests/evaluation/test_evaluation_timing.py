@@ -36,4 +36,3 @@ def test_the_run_states_the_real_time_factor_three_ways(tmp_path: Path) -> None:
     assert run["real_time_factor_cpu"] == round(rec.sim_time_s / rec.cpu_time_s, 2)
     # The pool's figure counts the whole main phase (here one trial in this process).
     assert 0 < run["real_time_factor_pool"] <= run["real_time_factor"] + 0.01
-

@@ -348,6 +348,13 @@ def test_within_the_full_band_the_fused_path_is_the_midpoint_of_the_trail_and_th
         FusionConfig(blend_m=0.05, blend_full_m=0.06)
 
 
+def test_the_far_trail_rule_is_validated() -> None:
+    with pytest.raises(ConfigError, match="far_on_trail_m"):
+        FusionConfig(on_trail_m=0.2, far_on_trail_m=0.1)
+    with pytest.raises(ConfigError, match="far_in_place_fraction"):
+        FusionConfig(far_in_place_fraction=1.5)
+
+
 def test_border_variants_include_every_source() -> None:
     run = simulate_teaching(BORDER, np.array([2.0, 2.0]), prior=PRIOR)
     variants = run.session.border_variants()

@@ -160,10 +160,14 @@ class FusionConfig:
             )
         if not 0.0 <= self.turn_trim < 0.5:
             raise ConfigError(f"FusionConfig.turn_trim: expected a fraction in [0, 0.5), got {self.turn_trim!r}")
-        for name in ("min_in_place_fraction", "min_sweep_fraction"):
+        for name in ("min_in_place_fraction", "far_in_place_fraction", "min_sweep_fraction"):
             v = getattr(self, name)
             if not 0.0 < v <= 1.0:
                 raise ConfigError(f"FusionConfig.{name}: expected a fraction in (0, 1], got {v!r}")
+        if self.far_on_trail_m < self.on_trail_m:
+            raise ConfigError(
+                f"FusionConfig.far_on_trail_m: expected >= on_trail_m = {self.on_trail_m}, got {self.far_on_trail_m!r}"
+            )
 
 
 @dataclass(frozen=True)
