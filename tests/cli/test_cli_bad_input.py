@@ -138,6 +138,17 @@ def test_asymmetric_bow_tie_is_refused_naming_the_crossing(
     assert snapshot(tmp_path) == before
 
 
+def test_a_self_crossing_speed_zone_is_refused_naming_the_crossing(
+    tmp_path: Path, prior: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A speed zone is an area like a keep-off polygon: a bow tie has no inside to slow in."""
+    before = snapshot(tmp_path)
+    argv = apply(prior, tmp_path / "out.yaml", "0,0 1,1 1,0 0,1.5", "--speed-limit", "50%")
+    line = one_line_error(argv, capsys, "--polygon", "zone polygon")
+    assert "self-intersecting" in line and "segments 0 and 2" in line
+    assert snapshot(tmp_path) == before
+
+
 def test_symmetric_bow_tie_is_not_called_zero_area(
     tmp_path: Path, prior: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -192,7 +192,9 @@ def _make_border(args: argparse.Namespace, prior: OccupancyGrid) -> TaughtBorder
                 limit = SpeedLimit.parse(args.speed_limit)
             except BorderError as exc:
                 raise ConfigError(f"argument --speed-limit: {exc}") from None
-            return Zone(polygon, limit, **common)
+            zone = Zone(polygon, limit, **common)
+            check_simple(zone.polygon, "zone polygon")  # as the web page refuses it
+            return zone
         if args.seed is not None:
             border = Border(polygon, np.array(parse_point(args.seed, "--seed")), **common)
         else:
