@@ -61,6 +61,7 @@ class ParamSpec:
     doc: str
     positive: bool = False  # numbers must be > 0
     unit: str = ""
+    nonnegative: bool = False  # numbers must be >= 0 (0 switches a behaviour off, say)
 
 
 def teach_param_specs() -> tuple[ParamSpec, ...]:
@@ -116,11 +117,14 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("target_lost_timeout", teach.target_lost_timeout_s, float, "keep heading for a lost "
           "marker this long", positive=True, unit="s"),
         P("stop_distance", ctrl.stop_distance_m, float, "no forward motion closer than this to the "
-          "marker", unit="m"),
+          "marker", unit="m", nonnegative=True),
         P("max_linear_speed", ctrl.v_max, float, "follow speed limit", positive=True, unit="m/s"),
         P("max_angular_speed", ctrl.omega_max, float, "turn rate limit", positive=True, unit="rad/s"),
         P("robot_radius", ctrl.robot_radius_m, float, "robot disc radius: following never drives it "
           "into a mapped obstacle", positive=True, unit="m"),
+        P("keep_off_range", ctrl.keep_off_range_m, float, "in Keep Off the robot backs away slowly from a "
+          "marker put down nearer than this, so that its camera sees the side shown (0: off)",
+          unit="m", nonnegative=True),
         P("side_margin", teach.side_margin_m, float, "a keep-off point closer than this to the border "
           "fails the teaching (the side would be uncertain)", positive=True, unit="m"),
         P("max_pose_speed", teach.max_speed_m_s, float, "a pose that moves faster than this is a "
@@ -173,6 +177,8 @@ def _coerce(spec: ParamSpec, value: Any) -> Any:
             raise ConfigError(f"{where}: expected a finite number, got {value!r}")
         if spec.positive and value <= 0:
             raise ConfigError(f"{where}: expected a number > 0, got {value}")
+        if spec.nonnegative and value < 0:
+            raise ConfigError(f"{where}: expected a number >= 0, got {value}")
         return float(value)
     if not isinstance(value, str):
         raise ConfigError(f"{where}: expected a string, got {value!r}")
@@ -222,6 +228,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
             v_max=v["max_linear_speed"],
             omega_max=v["max_angular_speed"],
             robot_radius_m=v["robot_radius"],
+            keep_off_range_m=v["keep_off_range"],
         )
         teaching = dataclasses.replace(
             defaults,

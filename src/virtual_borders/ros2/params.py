@@ -46,6 +46,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "done_after_still": (0.1, 600.0),
     "target_lost_timeout": (0.1, 600.0),
     "stop_distance": (0.0, 5.0),
+    "keep_off_range": (0.0, 5.0),
     "max_linear_speed": (0.01, 5.0),
     "max_angular_speed": (0.01, 10.0),
 }
