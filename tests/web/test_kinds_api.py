@@ -188,6 +188,19 @@ def test_self_crossing_and_off_map_are_refused(editor: Editor) -> None:
              "kind: expected one of polygon, wall, split, zone, got 'curve'")
 
 
+def test_a_keep_off_point_on_the_border_line_is_refused(editor: Editor) -> None:
+    """The CLI's rule on the page too: a seed nearer than half a cell to the line could mean
+    either side (before, the page saved it and rasterised whichever side it fell on)."""
+    g = _grid(editor)
+    square = [[3.0, 0.5], [4.0, 0.5], [4.0, 1.5], [3.0, 1.5]]
+    clear = 0.5 * g.resolution
+    _refused(editor, "POST", "/api/borders", {"polygon": square, "seed": [3.5, 0.5 + 0.5 * clear]},
+             f"seed: expected a point at least half a cell ({clear:g} m) from the border line, got "
+             f"(3.5, {0.5 + 0.5 * clear:g}); which side it means is ambiguous")
+    status, body = _call(editor, "POST", "/api/borders", {"polygon": square, "seed": [3.5, 0.5 + 2 * clear]})
+    assert status == 200, body
+
+
 def test_a_huge_extension_is_the_map_diagonal(editor: Editor) -> None:
     """A ray stops at the map's edge, so asking for 1e9 m finds what the diagonal finds (and does
     not build a 1e9 m ray)."""

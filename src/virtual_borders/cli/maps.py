@@ -13,9 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.border import Border, KeepOffSide, check_simple, polygon_miss
+from ..core.border import Border, KeepOffSide, check_seed_clear, check_simple, polygon_miss
 from ..core.fusion import border_cells
-from ..core.geometry import distance_to_polyline
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..core.kinds.common import DEFAULT_EXTEND_M, describe_extension
@@ -204,9 +203,11 @@ def _make_border(args: argparse.Namespace, prior: OccupancyGrid) -> TaughtBorder
         raise
     except BorderError as exc:
         raise BorderError(f"argument --polygon: {exc}") from None
-    if args.seed is not None and distance_to_polyline(border.seed, border.polygon) < 0.5 * prior.resolution:
-        raise BorderError(f"argument --seed: expected a point at least half a cell ({0.5 * prior.resolution:g} m) "
-                          f"from the border line, got {args.seed!r}; which side it means is ambiguous")
+    if args.seed is not None:
+        try:
+            check_seed_clear(border, prior.resolution)
+        except BorderError as exc:
+            raise BorderError(f"argument --seed: {exc}") from None
     return border
 
 
@@ -269,9 +270,7 @@ def check_on_map(grid: OccupancyGrid, border: TaughtBorder, where: str) -> None:
         points, arg = border.polygon, "--polygon"
     else:
         raise BorderError(f"border of kind {border.kind}: covers no cell of {where}; nothing written")
-    miss = polygon_miss(grid, points)
-    if arg == "--line":
-        miss = miss.replace("the polygon", "the line")
+    miss = polygon_miss(grid, points, "line" if arg == "--line" else "polygon")
     raise BorderError(f"argument {arg}: {miss} of {where}; nothing written")
 
 

@@ -14,6 +14,7 @@ from ..checks import MAX_COORDINATE_M, show
 from ..errors import BorderError
 from .geometry import (
     FloatArray,
+    distance_to_polyline,
     distinct_vertices,
     perimeter,
     point_in_polygon,
@@ -210,11 +211,23 @@ def _crossings(p: FloatArray, y: float) -> list[float]:
     return sorted(float(x) for x in xs)
 
 
-def polygon_miss(grid: OccupancyGrid, polygon: ArrayLike) -> str:
-    """Why a polygon covers no cell centre of ``grid``: it lies wholly outside the map, or it is
-    smaller than a cell (it fits between cell centres). For messages; call only when it misses."""
+def polygon_miss(grid: OccupancyGrid, polygon: ArrayLike, what: str = "polygon") -> str:
+    """Why a polygon (or a line: ``what``) covers no cell centre of ``grid``: it lies wholly
+    outside the map, or it is smaller than a cell (it fits between cell centres). For messages;
+    call only when it misses."""
     uv = grid.grid_from_world(np.asarray(polygon, dtype=np.float64))
     lo, hi = uv.min(axis=0), uv.max(axis=0)
     if hi[0] < 0 or hi[1] < 0 or lo[0] > grid.width or lo[1] > grid.height:
-        return "the polygon lies wholly outside the map"
-    return f"the polygon covers no cell centre (smaller than a cell of {grid.resolution:g} m)"
+        return f"the {what} lies wholly outside the map"
+    return f"the {what} covers no cell centre (smaller than a cell of {grid.resolution:g} m)"
+
+
+def check_seed_clear(border: Border, resolution: float) -> None:
+    """Refuse a keep-off point given by hand nearer than half a cell to the border line: which
+    side it means is ambiguous, and rasterised it may fall on either (BorderError)."""
+    clear = 0.5 * resolution
+    if distance_to_polyline(border.seed, border.polygon) < clear:
+        raise BorderError(
+            f"expected a point at least half a cell ({clear:g} m) from the border line, got "
+            f"({border.seed[0]:g}, {border.seed[1]:g}); which side it means is ambiguous"
+        )

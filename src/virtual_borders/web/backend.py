@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.border import Border, KeepOffSide, check_coordinates, check_simple, polygon_miss
+from ..core.border import Border, KeepOffSide, check_coordinates, check_seed_clear, check_simple, polygon_miss
 from ..core.fusion import border_cells
 from ..core.grid import OCCUPIED, OccupancyGrid
 from ..core.kinds import TaughtBorder, kind_names, spec_of
@@ -282,6 +282,11 @@ def drawn_border(body: Any, grid: OccupancyGrid, created: float,
         check_simple(border.polygon, "border polygon")
     except BorderError as exc:
         raise BorderError(f"polygon: {exc}") from None
+    if body.get("seed") is not None:
+        try:
+            check_seed_clear(border, grid.resolution)
+        except BorderError as exc:
+            raise BorderError(f"seed: {exc}") from None
     check_covers_cells(grid, border)
     return border
 
@@ -291,7 +296,7 @@ def check_covers_cells(grid: OccupancyGrid, border: TaughtBorder) -> None:
     if border_cells(grid, border) > 0:
         return
     if isinstance(border, (Wall, Split)):
-        key, miss = "line", polygon_miss(grid, border.polyline).replace("the polygon", "the line")
+        key, miss = "line", polygon_miss(grid, border.polyline, "line")
     else:
         key, miss = "polygon", polygon_miss(grid, border.polygon) if isinstance(border, (Border, Zone)) else ""
     where = "" if miss.endswith("the map") else " of the map"
