@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from test_ros_teach_core import ready_core, teach_square
 
+from virtual_borders.app.simbridge import jump_active
 from virtual_borders.cli.ros import parse_localization_jump
 from virtual_borders.errors import ConfigError
 from virtual_borders.io.registry import load_registry, registry_path_for
-from virtual_borders.ros.bridge import jump_active
 from virtual_borders.ros.convert import MessageError, grid_from_msg
 from virtual_borders.ros.node import (
     KindThrottle,

@@ -115,9 +115,9 @@ def call(name: str) -> Any:
 def test_teach_undo_cancel_through_ros(ros_env: dict[str, str], tmp_path: Path) -> None:
     import rosgraph
 
+    from virtual_borders.app.simbridge import STAMP_OFFSET_S
     from virtual_borders.core.metrics import iou
     from virtual_borders.io.mapfile import load_map
-    from virtual_borders.ros.bridge import STAMP_OFFSET_S
 
     scenario = tmp_path / "scenario.yaml"
     scenario.write_text(yaml.safe_dump(SCENARIO))

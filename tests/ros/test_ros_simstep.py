@@ -1,17 +1,18 @@
-"""The bridge's loop without ROS (``ros.bridge.advance``): with a teaching session that answers
+"""The bridge's loop without ROS (``app.simbridge.advance``): with a teaching session that answers
 each frame before the tick, as the node does in lock-step, it reproduces ``run_scenario``
 exactly; a stalled camera stops the base through the command timeout."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
+from virtual_borders.app.simbridge import BridgeCore, SimBridgeOptions, advance, as_bgr, pace_sleep_s, summary
 from virtual_borders.interfaces.markers import MarkerInterface
-from virtual_borders.ros.bridge import advance, as_bgr, pace_sleep_s, summary
 from virtual_borders.sim.runner import run_scenario
 from virtual_borders.sim.scenario import Scenario, scenario_from_dict
 from virtual_borders.sim.stepper import CameraFrame, SteppedSimulation
@@ -98,3 +99,77 @@ def test_helpers() -> None:
     doc: dict[str, Any] = summary(SteppedSimulation(scenario_from_dict(SCENARIO)))
     assert doc["scenario"] == "ros_rect" and doc["map"] == "lab" and doc["keep_off"] == "inside"
     assert doc["border_m"] == pytest.approx(6.8)
+
+
+class RecordingBridge(BridgeCore):
+    """``BridgeCore`` with its middleware hooks recording what a front end would publish and log
+    (the loop, its rules and its threads are the real ones)."""
+
+    def __init__(self, options: SimBridgeOptions, sim: SteppedSimulation, restart_at_s: float | None = None) -> None:
+        super().__init__(options, sim)
+        self.log: list[tuple[str, str]] = []
+        self.frames: list[CameraFrame] = []
+        self.corrections: list[Any] = []
+        self.restart_at_s = restart_at_s
+
+    def _stopped(self) -> bool:
+        return False
+
+    def _stamp(self, t: float) -> float:
+        return t
+
+    def _publish_tick(self, stamp: Any) -> None:
+        self.corrections.append((self.sim.trial_time, self.published_correction()))
+        if self.restart_at_s is not None and self.sim.trial == 0 and self.sim.trial_time >= self.restart_at_s:
+            self.request_restart()
+
+    def _send(self, frame: CameraFrame) -> None:
+        self.frames.append(frame)
+
+    def _wait_for_node(self) -> None:
+        pass
+
+    def _info(self, message: str) -> None:
+        self.log.append(("info", message))
+
+    def _warn(self, message: str) -> None:
+        self.log.append(("warn", message))
+
+    _warn_throttled = _warn
+
+    def _error(self, message: str) -> None:
+        self.log.append(("error", message))
+
+    _error_throttled = _error
+
+
+def test_the_shared_loop_stops_at_the_time_limit_after_a_restart_and_applies_dropout_and_jump() -> None:
+    scenario = scenario_from_dict({**SCENARIO, "time_limit_s": 2.0})
+    sim = SteppedSimulation(scenario)
+    options = SimBridgeOptions(scenario=Path("unused.yaml"), speed=math.inf, camera_dropout=(0.5, 0.5),
+                               localization_jump=(1.0, 0.5, None))
+    bridge = RecordingBridge(options, sim, restart_at_s=1.5)
+    assert bridge.run() == 1
+    # Trial 0 restarted at 1.5 s; trial 1 then ran its own 2 s: the limit counts trial time.
+    assert sim.trial == 1 and sim.trial_time == pytest.approx(2.0, abs=2 * sim.dt)
+    assert ("info", "restart requested: a new trial begins at the next tick") in bridge.log
+    assert bridge.log[-1] == ("error", "trial 1 failed: time limit of 2 s reached (scenario key time_limit_s); "
+                                       "the simulator stops")
+    assert ("warn", "camera dropout from 0.5 s for 0.5 s (trial time)") in bridge.log
+    # No frame stamped inside the dropout was sent.
+    frames0 = [f for f in bridge.frames if f.t < 1.5]
+    assert frames0 and not any(0.5 + 1e-9 < f.t < 1.0 - 1e-9 for f in frames0)
+    # The published correction jumps 0.5 m along x from 1 s of trial time on; the robot does not.
+    before = [c for tt, c in bridge.corrections if tt < 1.0]
+    after = [c for tt, c in bridge.corrections if 1.0 <= tt < 1.4]
+    assert after[0].x - before[-1].x == pytest.approx(0.5, abs=0.05)
+
+
+def test_the_shared_loop_takes_the_latest_command_and_its_arrival_time() -> None:
+    sim = SteppedSimulation(scenario_from_dict(SCENARIO))
+    bridge = RecordingBridge(SimBridgeOptions(scenario=Path("unused.yaml")), sim)
+    assert bridge.command() == (0.0, 0.0, -1e9)
+    bridge.on_cmd(0.2, -0.1)
+    assert bridge.command() == (0.2, -0.1, sim.t)
+    bridge.on_frame_done(5.0)
+    assert bridge.wait_handled(4.0, 0.0) and not bridge.wait_handled(6.0, 0.01)

@@ -359,3 +359,15 @@ def test_a_bad_parameter_is_refused_with_one_line(ros2_env: dict[str, str], give
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(line), proc.stderr
     assert proc.stdout.strip() == ""
+
+
+def test_ros2_sim_stops_at_the_scenarios_time_limit(ros2_env: dict[str, str], tmp_path: Path) -> None:
+    """As under ROS 1 (one loop serves both): a trial that reaches ``time_limit_s`` ends the
+    simulator with exit 1 and says so, rather than simulate a failed trial for good."""
+    scenario = scenario_file(tmp_path, {**SCENARIO, "name": "ros2_time_limit", "time_limit_s": 3.0})
+    started = time.monotonic()
+    done = subprocess.run([*vborders_argv(), "ros2", "sim", str(scenario), "--speed", "4"], env=ros2_env,
+                          capture_output=True, text=True, timeout=STARTUP_S + SHORT_S)
+    assert done.returncode == 1, done.stderr
+    assert "trial 0 failed: time limit of 3 s reached" in done.stdout + done.stderr
+    assert time.monotonic() - started < STARTUP_S + SHORT_S

@@ -1,10 +1,14 @@
-"""The simulator as a robot for the ROS front ends, without ROS: the bridge's options, one tick
-of its loop, pacing and the log summary. Shared by ``vborders ros sim`` (``ros.bridge``) and
-``vborders ros2 sim`` (``ros2.sim``), so it sits below both front ends."""
+"""The simulator as a robot for the ROS front ends, without ROS: the bridge's options, its loop
+(``BridgeCore``: commands, the lock-step handshake, restarts, dropouts, the time limit, the
+localizer's published correction), pacing and the log summary. Shared by ``vborders ros sim``
+(``ros.bridge``) and ``vborders ros2 sim`` (``ros2.sim``), so it sits below both front ends;
+each adds only its middleware's publishers, subscribers and logging."""
 
 from __future__ import annotations
 
 import math
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +17,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, Collision, SteppedSimulation
+from ..sim.teacher import TeacherPhase
 
 SIM_NODE_NAME = "virtual_borders_sim"
 # ROS time 0 means "no time" (and tf's "latest"): simulated second s is published as s + this.
@@ -105,3 +111,174 @@ def summary(sim: SteppedSimulation) -> dict[str, Any]:
             "cube_size_m": mc.cube_size_m,
         },
     }
+
+
+class BridgeCore:
+    """The simulated robot's side of a ROS bridge, without a middleware. The callbacks
+    (``on_cmd``, ``on_frame_done``, ``request_restart``) may run in any thread; ``run`` is the
+    loop. A front end implements the hooks below ``run``."""
+
+    def __init__(self, options: SimBridgeOptions, sim: SteppedSimulation) -> None:
+        self.options = options
+        self.sim = sim
+        self._lock = threading.Lock()
+        self._cmd = (0.0, 0.0)
+        self._cmd_t = -1e9
+        self._done = threading.Condition()
+        self._done_stamp = -1.0
+        self._restart = False
+        self._phase: TeacherPhase | None = None
+        self._warned_late = False
+
+    # ------------------------------------------------------------- callbacks (any thread)
+
+    def on_cmd(self, v: float, omega: float) -> None:
+        """A cmd_vel arrived: it drives the base from the next tick, stamped with simulated time."""
+        with self._lock:
+            self._cmd = (v, omega)
+            self._cmd_t = self.sim.t
+
+    def on_frame_done(self, stamp_s: float) -> None:
+        """The teaching node reports the frame stamped ``stamp_s`` (ROS seconds) handled."""
+        with self._done:
+            self._done_stamp = max(self._done_stamp, stamp_s)
+            self._done.notify_all()
+
+    def request_restart(self) -> str:
+        """A new trial begins at the next tick; the answer for the service's caller."""
+        with self._lock:
+            self._restart = True
+        message = "a new trial begins at the next tick"
+        self._info(f"restart requested: {message}")
+        return message
+
+    # ------------------------------------------------------------- the loop
+
+    def run(self) -> int:
+        """Simulate until stopped (0) or until a trial reaches the scenario's time limit (1)."""
+        opts = self.options
+        if opts.lockstep:
+            self._wait_for_node()
+        wall0 = time.monotonic()
+        sim0 = self.sim.t
+        while not self._stopped():
+            sim = self.sim
+            with self._lock:  # a command arriving meanwhile is stamped with the new trial's time
+                restart, self._restart = self._restart, False
+                if restart:
+                    sim.restart()
+                    self._restarted()
+            if restart:
+                self._info(f"trial {sim.trial} started at t = {sim.t:.2f} s")
+            limit = sim.scenario.time_limit_s
+            if sim.trial_time >= limit:
+                self._error(f"trial {sim.trial} failed: time limit of {limit:g} s reached (scenario key "
+                            "time_limit_s); the simulator stops")
+                return 1
+            stamp = self._stamp(sim.t)
+            self._publish_tick(stamp)
+            dropped = self.dropped(sim.trial_time)
+            if dropped:
+                d = opts.camera_dropout
+                assert d is not None
+                self._warn_throttled(f"camera dropout from {d[0]:g} s for {d[1]:g} s (trial time)")
+                if opts.lockstep:
+                    # Nothing to wait for: run at the wall clock's pace, as the stall would on a
+                    # robot, so the other nodes' timers see the time pass.
+                    time.sleep(sim.dt)
+            collision = advance(sim, self._send, self.command, dropped)
+            if collision is not None:
+                self._error_throttled(f"{collision.message}: the base stopped")
+            if not opts.lockstep:
+                pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
+                if pause > 0:
+                    time.sleep(pause)
+        return 0
+
+    def command(self) -> tuple[float, float, float]:
+        """The latest command: v (m/s), omega (rad/s) and the simulated time it arrived (s)."""
+        with self._lock:
+            return self._cmd[0], self._cmd[1], self._cmd_t
+
+    def wait_handled(self, stamp_s: float, timeout_s: float) -> bool:
+        """Wait up to ``timeout_s`` (wall) until the frame stamped ``stamp_s`` is reported handled."""
+        end = time.monotonic() + timeout_s
+        with self._done:
+            while self._done_stamp < stamp_s - 1e-6:
+                left = end - time.monotonic()
+                if left <= 0 or self._stopped():
+                    return False
+                self._done.wait(timeout=min(left, 0.05))
+        return True
+
+    def warn_late_once(self, stamp_s: float) -> None:
+        """The teaching node did not answer a frame in time: said once, then the loop goes on."""
+        if not self._warned_late:
+            self._warned_late = True
+            self._warn(f"the teaching node did not report frame {stamp_s:.3f} within "
+                       f"{self.options.lockstep_timeout_s:.1f} s (wall); going on")
+
+    def dropped(self, trial_time: float) -> bool:
+        """Whether the camera is stalled at ``trial_time`` (``camera_dropout``)."""
+        d = self.options.camera_dropout
+        return d is not None and d[0] <= trial_time < d[0] + d[1]
+
+    def published_correction(self) -> Pose2D:
+        """The localizer's map -> odom as published: with ``localization_jump`` applied (a
+        localizer gone wrong; the simulated robot itself does not move)."""
+        sim = self.sim
+        correction = sim.localizer.map_from_odom
+        jump = self.options.localization_jump
+        if jump is not None and jump_active(jump, sim.trial_time):
+            correction = Pose2D(correction.x + jump[1], correction.y, correction.theta)
+        return correction
+
+    def frame_image(self, frame: CameraFrame, bgr: bool) -> NDArray[np.uint8]:
+        """The frame's image in the published encoding (the renderer draws grey)."""
+        return as_bgr(frame.rendered_image) if bgr else frame.rendered_image
+
+    def teacher_text(self, frame: CameraFrame) -> str | None:
+        """The teacher's phase and colour when it changed at ``frame`` (for ``~teacher``), else None."""
+        if frame.phase is self._phase:
+            return None
+        self._phase = frame.phase
+        return f"{frame.phase.value} {frame.colour.value}"
+
+    # ------------------------------------------------------------- the front end's hooks
+
+    def _stopped(self) -> bool:
+        raise NotImplementedError
+
+    def _stamp(self, t: float) -> Any:
+        """The middleware's time stamp of simulated time ``t`` (s)."""
+        raise NotImplementedError
+
+    def _publish_tick(self, stamp: Any) -> None:
+        """The clock and the pose (odometry, and the localizer's output) at every tick."""
+        raise NotImplementedError
+
+    def _send(self, frame: CameraFrame) -> None:
+        """Publish a frame; in lock-step, return once the teaching node reported it handled."""
+        raise NotImplementedError
+
+    def _wait_for_node(self) -> None:
+        """Lock-step: wait (bounded) for the teaching node before simulated time starts."""
+        raise NotImplementedError
+
+    def _restarted(self) -> None:
+        """A new trial has begun (the world was reset)."""
+
+    def _info(self, message: str) -> None:
+        raise NotImplementedError
+
+    def _warn(self, message: str) -> None:
+        raise NotImplementedError
+
+    def _warn_throttled(self, message: str) -> None:
+        raise NotImplementedError
+
+    def _error(self, message: str) -> None:
+        raise NotImplementedError
+
+    def _error_throttled(self, message: str) -> None:
+        raise NotImplementedError

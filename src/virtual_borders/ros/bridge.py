@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import importlib
 import json
-import threading
 import time
 from collections.abc import Sequence
 from typing import Any
@@ -35,16 +34,11 @@ from ..app.simbridge import (
     CAMERA_FRAME,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
+    BridgeCore,
     SimBridgeOptions,
-    advance,
-    as_bgr,
-    jump_active,
-    pace_sleep_s,
     summary,
 )
-from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, SteppedSimulation
-from ..sim.teacher import TeacherPhase
 from .convert import (
     Encoding,
     fill_camera_info,
@@ -58,8 +52,8 @@ from .convert import (
 from .node import import_rospy
 
 
-class SimBridge:
-    """The rospy side of the simulated robot."""
+class SimBridge(BridgeCore):
+    """The rospy side of the simulated robot (the loop and its rules: ``app.simbridge.BridgeCore``)."""
 
     def __init__(self, options: SimBridgeOptions, sim: SteppedSimulation) -> None:
         import rospy
@@ -71,23 +65,13 @@ class SimBridge:
         from std_msgs.msg import Header, String
         from std_srvs.srv import Trigger, TriggerResponse
 
+        super().__init__(options, sim)
         # rosgraph_msgs has no entry in mypy's list of untyped ROS modules: import it by name.
         Clock = importlib.import_module("rosgraph_msgs.msg").Clock
         self._rospy = rospy
         self._TransformStamped, self._Odometry, self._Clock = TransformStamped, Odometry, Clock
         self._Image, self._CameraInfo, self._String = Image, CameraInfo, String
-        self._TriggerResponse = TriggerResponse
-        self.options = options
-        self.sim = sim
         self._encoding = Encoding(options.encoding)
-        self._lock = threading.Lock()
-        self._cmd = (0.0, 0.0)
-        self._cmd_t = -1e9
-        self._done = threading.Condition()
-        self._done_stamp = -1.0
-        self._restart = False
-        self._phase: TeacherPhase | None = None
-        self._warned_late = False
 
         self._clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self._tf = tf2_ros.TransformBroadcaster()
@@ -99,11 +83,16 @@ class SimBridge:
         self._truth_pub = rospy.Publisher("~ground_truth", GridMsg, queue_size=1, latch=True)
         self._teacher_pub = rospy.Publisher("~teacher", String, queue_size=10, latch=True)
         # Small messages that gate the loop: no Nagle delay (tens of ms per frame otherwise).
-        self._cmd_sub = rospy.Subscriber("cmd_vel", Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
-        self._done_sub = rospy.Subscriber(
-            options.frame_done_topic, Header, self._on_frame_done, queue_size=10, tcp_nodelay=True
+        self._cmd_sub = rospy.Subscriber(
+            "cmd_vel", Twist, lambda msg: self.on_cmd(*velocity_from_twist(msg)), queue_size=10, tcp_nodelay=True
         )
-        self._restart_srv = rospy.Service("~restart", Trigger, self._on_restart)
+        self._done_sub = rospy.Subscriber(
+            options.frame_done_topic, Header, lambda msg: self.on_frame_done(msg.stamp.to_sec()),
+            queue_size=10, tcp_nodelay=True,
+        )
+        self._restart_srv = rospy.Service(
+            "~restart", Trigger, lambda _req: TriggerResponse(success=True, message=self.request_restart())
+        )
 
         stamp = self._stamp(sim.t)
         self._map_pub.publish(fill_grid_msg(GridMsg(), sim.prior, options.map_frame, stamp))
@@ -115,93 +104,36 @@ class SimBridge:
         fill_transform_matrix(cam.transform, sim.mount.base_from_camera())
         self._static_tf.sendTransform(cam)
 
-    # ------------------------------------------------------------- callbacks
+    # ------------------------------------------------------------- BridgeCore's hooks
 
-    def _on_cmd(self, msg: Any) -> None:
-        with self._lock:
-            self._cmd = velocity_from_twist(msg)
-            self._cmd_t = self.sim.t
-
-    def _on_frame_done(self, msg: Any) -> None:
-        with self._done:
-            self._done_stamp = max(self._done_stamp, msg.stamp.to_sec())
-            self._done.notify_all()
-
-    def _on_restart(self, _req: Any) -> Any:
-        with self._lock:
-            self._restart = True
-        self._rospy.loginfo("restart requested: a new trial begins at the next tick")
-        return self._TriggerResponse(success=True, message="a new trial begins at the next tick")
-
-    # ------------------------------------------------------------- the loop
+    def _stopped(self) -> bool:
+        return bool(self._rospy.is_shutdown())
 
     def _stamp(self, t: float) -> Any:
         return self._rospy.Time.from_sec(t + STAMP_OFFSET_S)
 
-    def run(self) -> int:
-        """Simulate until shutdown (0) or until a trial reaches the scenario's time limit (1)."""
-        rospy = self._rospy
-        opts = self.options
-        if opts.lockstep:
-            self._wait_for_node()
-        wall0 = time.monotonic()
-        sim0 = self.sim.t
-        while not rospy.is_shutdown():
-            with self._lock:
-                if self._restart:
-                    self._restart = False
-                    self.sim.restart()
-                    rospy.loginfo("trial %d started at t = %.2f s", self.sim.trial, self.sim.t)
-            sim = self.sim
-            limit = sim.scenario.time_limit_s
-            if sim.trial_time >= limit:
-                rospy.logerr(
-                    "trial %d failed: time limit of %g s reached (scenario key time_limit_s); "
-                    "the simulator stops", sim.trial, limit,
-                )
-                return 1
-            stamp = self._stamp(sim.t)
-            self._clock_pub.publish(self._Clock(clock=stamp))
-            self._publish_tf(stamp)
-            dropped = self._dropped(sim.trial_time)
-            if dropped and opts.lockstep:
-                # Nothing to wait for: run at the wall clock's pace, as the stall would on a robot,
-                # so the other nodes' timers see the time pass.
-                time.sleep(sim.dt)
-            collision = advance(sim, self._send, self._command, dropped)
-            if collision is not None:
-                rospy.logerr_throttle(5.0, f"{collision.message}: the base stopped")
-            if not opts.lockstep:
-                pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
-                if pause > 0:
-                    time.sleep(pause)
-        return 0
+    def _info(self, message: str) -> None:
+        self._rospy.loginfo(message)
+
+    def _warn(self, message: str) -> None:
+        self._rospy.logwarn(message)
+
+    def _warn_throttled(self, message: str) -> None:
+        self._rospy.logwarn_throttle(5.0, message)
+
+    def _error(self, message: str) -> None:
+        self._rospy.logerr(message)
+
+    def _error_throttled(self, message: str) -> None:
+        self._rospy.logerr_throttle(5.0, message)
 
     def _send(self, frame: CameraFrame) -> None:
-        """Publish a frame; in lock-step, return once the teaching node reported it handled."""
         stamp = self._stamp(frame.t)
         self._publish_frame(frame, stamp)
         opts = self.options
-        if opts.lockstep and not self._wait_handled(stamp.to_sec()) and not self._warned_late:
-            self._warned_late = True
-            self._rospy.logwarn(
-                "the teaching node did not report frame %.3f within %.1f s (wall); going on",
-                stamp.to_sec(),
-                opts.lockstep_timeout_s,
-            )
-
-    def _command(self) -> tuple[float, float, float]:
-        with self._lock:
-            return self._cmd[0], self._cmd[1], self._cmd_t
-
-    def _dropped(self, trial_time: float) -> bool:
-        d = self.options.camera_dropout
-        if d is None:
-            return False
-        if d[0] <= trial_time < d[0] + d[1]:
-            self._rospy.logwarn_throttle(5.0, f"camera dropout from {d[0]:g} s for {d[1]:g} s (trial time)")
-            return True
-        return False
+        # TCPROS delivers every frame: wait once, without sending again.
+        if opts.lockstep and not self.wait_handled(stamp.to_sec(), opts.lockstep_timeout_s):
+            self.warn_late_once(stamp.to_sec())
 
     def _wait_for_node(self) -> None:
         """Lock-step needs the teaching node: wait (bounded) until it publishes frame_done and
@@ -222,26 +154,13 @@ class SimBridge:
             self._clock_pub.publish(self._Clock(clock=self._stamp(self.sim.t)))
             time.sleep(0.05)
 
-    def _wait_handled(self, stamp_s: float) -> bool:
-        deadline = time.monotonic() + self.options.lockstep_timeout_s
-        with self._done:
-            while self._done_stamp < stamp_s - 1e-6:
-                left = deadline - time.monotonic()
-                if left <= 0 or self._rospy.is_shutdown():
-                    return False
-                self._done.wait(timeout=min(left, 0.1))
-        return True
-
-    def _publish_tf(self, stamp: Any) -> None:
+    def _publish_tick(self, stamp: Any) -> None:
+        self._clock_pub.publish(self._Clock(clock=stamp))
         sim = self.sim
         opts = self.options
         transforms = []
-        map_from_odom = sim.localizer.map_from_odom
-        jump = opts.localization_jump
-        if jump is not None and jump_active(jump, sim.trial_time):
-            map_from_odom = Pose2D(map_from_odom.x + jump[1], map_from_odom.y, map_from_odom.theta)
         for parent, child, pose in (
-            (opts.map_frame, opts.odom_frame, map_from_odom),
+            (opts.map_frame, opts.odom_frame, self.published_correction()),
             (opts.odom_frame, opts.base_frame, sim.odometry.pose),
         ):
             tf = self._TransformStamped()
@@ -261,12 +180,12 @@ class SimBridge:
         self._odom_pub.publish(odom)
 
     def _publish_frame(self, frame: CameraFrame, stamp: Any) -> None:
-        image = frame.rendered_image if self._encoding is Encoding.MONO8 else as_bgr(frame.rendered_image)
+        image = self.frame_image(frame, bgr=self._encoding is not Encoding.MONO8)
         self._image_pub.publish(fill_image_msg(self._Image(), image, self._encoding, CAMERA_FRAME, stamp))
         self._info_pub.publish(fill_camera_info(self._CameraInfo(), self.sim.intrinsics, CAMERA_FRAME, stamp))
-        if frame.phase is not self._phase:
-            self._phase = frame.phase
-            self._teacher_pub.publish(self._String(data=f"{frame.phase.value} {frame.colour.value}"))
+        text = self.teacher_text(frame)
+        if text is not None:
+            self._teacher_pub.publish(self._String(data=text))
 
 
 def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:

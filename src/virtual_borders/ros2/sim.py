@@ -29,16 +29,11 @@ from ..app.simbridge import (
     CAMERA_FRAME,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
+    BridgeCore,
     SimBridgeOptions,
-    advance,
-    as_bgr,
-    jump_active,
-    pace_sleep_s,
     summary,
 )
-from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, SteppedSimulation
-from ..sim.teacher import TeacherPhase
 from .messages import fill_camera_info2, fill_grid_msg2, fill_image_msg2, seconds, time_msg
 from .node import init_rclpy, latched_qos
 
@@ -48,9 +43,9 @@ RESEND_S = 0.25
 _COVARIANCE = (0.0025, 0.0025, 0.0007)
 
 
-class SimBridge2:
-    """The rclpy side of the simulated robot; ``run`` is the loop (in the calling thread) while
-    an executor thread serves the callbacks."""
+class SimBridge2(BridgeCore):
+    """The rclpy side of the simulated robot; ``run`` is the loop (in the calling thread, its
+    rules in ``app.simbridge.BridgeCore``) while an executor thread serves the callbacks."""
 
     def __init__(self, node: Any, options: SimBridgeOptions, sim: SteppedSimulation) -> None:
         from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
@@ -61,22 +56,13 @@ class SimBridge2:
         from std_msgs.msg import Header, String
         from std_srvs.srv import Trigger
 
+        super().__init__(options, sim)
         self.node = node
         self._log = node.get_logger()
         self._Odometry, self._Clock, self._Amcl = Odometry, Clock, PoseWithCovarianceStamped
         self._Image, self._CameraInfo, self._String = Image, CameraInfo, String
-        self.options = options
-        self.sim = sim
         self._encoding = Encoding(options.encoding)
-        self._lock = threading.Lock()
-        self._cmd = (0.0, 0.0)
-        self._cmd_t = -1e9
-        self._done = threading.Condition()
-        self._done_stamp = -1.0
-        self._restart = False
-        self._phase: TeacherPhase | None = None
         self._map_from_odom: Any = None
-        self._warned_late = False
         self.stop = threading.Event()
         self.resent = 0  # frames sent again in lock-step (best effort lost them, or the node was slow)
 
@@ -88,91 +74,60 @@ class SimBridge2:
         self._map_pub = node.create_publisher(GridMsg, "map", latched_qos())
         self._truth_pub = node.create_publisher(GridMsg, "~/ground_truth", latched_qos())
         self._teacher_pub = node.create_publisher(String, "~/teacher", latched_qos())
-        self._cmd_sub = node.create_subscription(Twist, "cmd_vel", self._on_cmd, 10)
-        self._done_sub = node.create_subscription(Header, options.frame_done_topic, self._on_frame_done, 10)
+        self._cmd_sub = node.create_subscription(Twist, "cmd_vel", lambda m: self.on_cmd(*velocity_from_twist(m)), 10)
+        self._done_sub = node.create_subscription(
+            Header, options.frame_done_topic, lambda m: self.on_frame_done(seconds(m.stamp)), 10
+        )
         self._restart_srv = node.create_service(Trigger, "~/restart", self._on_restart)
 
         stamp = self._stamp(sim.t)
         self._map_pub.publish(fill_grid_msg2(GridMsg(), sim.prior, options.map_frame, stamp))
         self._truth_pub.publish(fill_grid_msg2(GridMsg(), sim.ground_truth, options.map_frame, stamp))
 
-    # ------------------------------------------------------------- callbacks
-
-    def _on_cmd(self, msg: Any) -> None:
-        with self._lock:
-            self._cmd = velocity_from_twist(msg)
-            self._cmd_t = self.sim.t
-
-    def _on_frame_done(self, msg: Any) -> None:
-        with self._done:
-            self._done_stamp = max(self._done_stamp, seconds(msg.stamp))
-            self._done.notify_all()
-
     def _on_restart(self, _request: Any, response: Any) -> Any:
-        with self._lock:
-            self._restart = True
-        self._log.info("restart requested: a new trial begins at the next tick")
-        response.success, response.message = True, "a new trial begins at the next tick"
+        response.success, response.message = True, self.request_restart()
         return response
 
-    # ------------------------------------------------------------- the loop
+    # ------------------------------------------------------------- BridgeCore's hooks
+
+    def _stopped(self) -> bool:
+        return self.stop.is_set()
 
     def _stamp(self, t: float) -> Any:
         return time_msg(t + STAMP_OFFSET_S)
 
-    def run(self) -> None:
-        opts = self.options
-        if opts.lockstep:
-            self._wait_for_node()
-        wall0 = time.monotonic()
-        sim0 = self.sim.t
-        while not self.stop.is_set():
-            with self._lock:
-                if self._restart:
-                    self._restart = False
-                    self.sim.restart()
-                    self._map_from_odom = None
-                    self._log.info(f"trial {self.sim.trial} started at t = {self.sim.t:.2f} s")
-            sim = self.sim
-            stamp = self._stamp(sim.t)
-            self._clock_pub.publish(self._Clock(clock=stamp))
-            self._publish_pose(stamp)
-            dropped = self._dropped(sim.trial_time)
-            if dropped and opts.lockstep:
-                time.sleep(sim.dt)  # a stalled camera: let the other nodes' timers see time pass
-            collision = advance(sim, self._send, self._command, dropped)
-            if collision is not None:
-                self._log.error(f"{collision.message}: the base stopped", throttle_duration_sec=5.0)
-            if not opts.lockstep:
-                pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
-                if pause > 0:
-                    time.sleep(pause)
+    def _restarted(self) -> None:
+        self._map_from_odom = None  # amcl_pose again at the new trial's first tick
+
+    def _info(self, message: str) -> None:
+        self._log.info(message)
+
+    def _warn(self, message: str) -> None:
+        self._log.warning(message)
+
+    def _warn_throttled(self, message: str) -> None:
+        self._log.warning(message, throttle_duration_sec=5.0)
+
+    def _error(self, message: str) -> None:
+        self._log.error(message)
+
+    def _error_throttled(self, message: str) -> None:
+        self._log.error(message, throttle_duration_sec=5.0)
 
     def _send(self, frame: CameraFrame) -> None:
-        """Publish a frame; in lock-step, return once the teaching node reported it handled."""
         stamp = self._stamp(frame.t)
         self._publish_frame(frame, stamp)
         opts = self.options
         if not opts.lockstep:
             return
+        # The node reads the camera best effort: a frame it saw no answer to is sent again.
         deadline = time.monotonic() + opts.lockstep_timeout_s
-        while not self._wait_handled(seconds(stamp), min(RESEND_S, max(0.0, deadline - time.monotonic()))):
+        while not self.wait_handled(seconds(stamp), min(RESEND_S, max(0.0, deadline - time.monotonic()))):
             if time.monotonic() >= deadline or self.stop.is_set():
-                if not self._warned_late:
-                    self._warned_late = True
-                    self._log.warning(f"the teaching node did not report frame {seconds(stamp):.3f} within "
-                                      f"{opts.lockstep_timeout_s:.1f} s (wall); going on")
+                self.warn_late_once(seconds(stamp))
                 return
             self.resent += 1
             self._publish_frame(frame, stamp)
-
-    def _command(self) -> tuple[float, float, float]:
-        with self._lock:
-            return self._cmd[0], self._cmd[1], self._cmd_t
-
-    def _dropped(self, trial_time: float) -> bool:
-        d = self.options.camera_dropout
-        return d is not None and d[0] <= trial_time < d[0] + d[1]
 
     def _wait_for_node(self) -> None:
         """Lock-step needs the teaching node: wait (bounded) until it publishes frame_done and
@@ -189,17 +144,8 @@ class SimBridge2:
             self._clock_pub.publish(self._Clock(clock=self._stamp(self.sim.t)))
             time.sleep(0.05)
 
-    def _wait_handled(self, stamp_s: float, timeout_s: float) -> bool:
-        end = time.monotonic() + timeout_s
-        with self._done:
-            while self._done_stamp < stamp_s - 1e-6:
-                left = end - time.monotonic()
-                if left <= 0 or self.stop.is_set():
-                    return False
-                self._done.wait(timeout=min(left, 0.05))
-        return True
-
-    def _publish_pose(self, stamp: Any) -> None:
+    def _publish_tick(self, stamp: Any) -> None:
+        self._clock_pub.publish(self._Clock(clock=stamp))
         sim = self.sim
         opts = self.options
         odom = self._Odometry()
@@ -210,11 +156,7 @@ class SimBridge2:
         odom.twist.twist.linear.x = float(sim.robot.v)
         odom.twist.twist.angular.z = float(sim.robot.omega)
         self._odom_pub.publish(odom)
-        correction = sim.localizer.map_from_odom
-        jump = opts.localization_jump
-        if jump is not None and jump_active(jump, sim.trial_time):
-            # A localizer gone wrong: the published pose jumps, the simulated robot does not.
-            correction = Pose2D(correction.x + jump[1], correction.y, correction.theta)
+        correction = self.published_correction()
         if correction != self._map_from_odom:
             # A localizer update (or the first tick): amcl publishes map -> base_link now.
             self._map_from_odom = correction
@@ -228,12 +170,12 @@ class SimBridge2:
             self._amcl_pub.publish(amcl)
 
     def _publish_frame(self, frame: CameraFrame, stamp: Any) -> None:
-        image = frame.rendered_image if self._encoding is Encoding.MONO8 else as_bgr(frame.rendered_image)
+        image = self.frame_image(frame, bgr=self._encoding is not Encoding.MONO8)
         self._image_pub.publish(fill_image_msg2(self._Image(), image, self._encoding, CAMERA_FRAME, stamp))
         self._info_pub.publish(fill_camera_info2(self._CameraInfo(), self.sim.intrinsics, CAMERA_FRAME, stamp))
-        if frame.phase is not self._phase:
-            self._phase = frame.phase
-            self._teacher_pub.publish(self._String(data=f"{frame.phase.value} {frame.colour.value}"))
+        text = self.teacher_text(frame)
+        if text is not None:
+            self._teacher_pub.publish(self._String(data=text))
 
 
 def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
@@ -258,7 +200,7 @@ def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
     node.get_logger().info("simulating " + json.dumps(summary(sim)))
     wall0, sim0 = time.monotonic(), sim.t
     try:
-        bridge.run()
+        code = bridge.run()
     finally:
         bridge.stop.set()
         wall = time.monotonic() - wall0
@@ -270,7 +212,7 @@ def run_sim_bridge(options: SimBridgeOptions, ros_args: Sequence[str]) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown()
-    return 0
+    return code
 
 
 def _spin(rclpy: Any, executor: Any, stop: threading.Event) -> None:
