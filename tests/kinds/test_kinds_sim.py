@@ -62,6 +62,25 @@ def test_teaching_a_wall_in_the_simulator() -> None:
     assert labels[ly, lx] != labels[ry, rx]
 
 
+def test_a_wall_across_the_depot_shelf_gap_is_taught_and_closes_it() -> None:
+    """The 1.65 m gap between two shelf blocks of the depot map, whose insides load as free behind
+    a one-cell outline. Before, the person carried the cube on past the line's end into the block,
+    where the jamb hid it, and the recording never ended; and the robot's part of the line (from
+    its start to where it stopped short of the cube at the far jamb, about 0.45 m) was too short
+    to count as an open line."""
+    from virtual_borders.evaluation.lines import LINE_BORDERS, line_scenario, opening_closed
+
+    gap = next(b for b in LINE_BORDERS if b.name == "depot_wall_shelf_gap")
+    result = run_scenario(scenario_from_dict(line_scenario(gap, 0, "ideal", "walk")))
+    assert result.success, result.reason
+    assert isinstance(result.border, Wall)
+    assert gap.probes is not None and gap.box is not None
+    assert opening_closed(result.prior, result.posterior, gap.probes, gap.box)
+    # The drawn part is where the robot went; the ends reach the jambs (x 16.05 and 17.7 m).
+    ends = result.border.polyline[[0, -1], 0]
+    assert ends.min() == pytest.approx(16.05, abs=0.06) and ends.max() == pytest.approx(17.7, abs=0.06)
+
+
 def test_red_between_on_the_line_and_beside_it_fails_as_ambiguous() -> None:
     doc = scenario("split", keep_off="left", teacher={"style": "walk", "line_keep_off_offset_m": 0.3})
     result = run_scenario(scenario_from_dict(doc))
@@ -76,7 +95,8 @@ def test_red_between_on_the_line_and_beside_it_fails_as_ambiguous() -> None:
         ({"kind": "split", "keep_off": "inside"}, "left or right"),
         ({"kind": "wall", "keep_off": "left"}, "a wall keeps off its line"),
         ({"kind": "curve"}, "polygon, wall or split"),
-        ({"kind": "wall", "border": [[1.0, 1.0], [1.5, 1.2]]}, "at least 1 m"),
+        ({"kind": "wall", "border": [[1.0, 1.0], [1.2, 1.1]]}, "at least 1 m from its start, or 0.3 m"),
+        ({"kind": "wall", "border": [[1.0, 1.0], [1.6, 1.0], [1.6, 1.6], [1.2, 1.4]]}, "nearly straight"),
     ],
 )
 def test_line_scenario_errors_name_the_key(extra: dict[str, Any], words: str) -> None:

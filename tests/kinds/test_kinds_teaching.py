@@ -29,6 +29,23 @@ def test_open_or_closed_by_the_distance_of_the_ends() -> None:
     assert not is_open_curve([[0.0, 0.0]])
 
 
+def test_a_short_nearly_straight_recording_is_an_open_line_and_a_short_loop_is_not() -> None:
+    """A wall across a gap records 0.3-0.6 m; a loop that stops short of its start is far from
+    straight. Jitter within the simplification tolerance does not count against straightness."""
+    x = np.linspace(0.0, 0.45, 37)
+    jitter = 0.01 * np.sin(40.0 * x)
+    assert is_open_curve(np.column_stack([x, jitter]))  # 0.45 m, nearly straight
+    assert not is_open_curve([[0.0, 0.0], [0.2, 0.0]])  # under short_open_m: no line at all
+    # 0.5 m apart, but after 1.4 m of walking round: a loop not closed, not a line.
+    loop = [[0.0, 0.0], [0.6, 0.0], [0.6, 0.5], [0.3, 0.4]]
+    assert not is_open_curve(loop)
+    assert is_open_curve(loop, LineRules(straight_fraction=0.3))  # the fraction is what tells them apart
+    assert is_open_curve([[0.0, 0.0], [0.45, 0.0]], RULES)
+    assert not is_open_curve([[0.0, 0.0], [0.45, 0.0]], LineRules(short_open_m=0.5))
+    with pytest.raises(ConfigError, match="straight_fraction"):
+        LineRules(straight_fraction=1.5)
+
+
 def test_red_beside_the_line_teaches_a_split_of_the_room() -> None:
     grid = build_lab().grid
     made = line_border(ACROSS, (1.0, 1.5), grid, RULES, value=100, source="teaching")

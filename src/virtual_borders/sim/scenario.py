@@ -11,7 +11,8 @@ Format (every length in metres, every time in seconds, map-frame coordinates)::
       - [2.55, 2.35]
     keep_off: inside             # inside: a keep-off area; outside: a working area
     kind: polygon                # optional: polygon (default), wall or split; for wall and split
-                                 # ``border`` is an open line (its end >= 1 m from its start),
+                                 # ``border`` is an open line (its end >= 1 m from its start,
+                                 # or >= 0.3 m in a nearly straight line: a doorway),
                                  # ``keep_off`` is left or right of it (split; seen walking it
                                  # from its first point) and omitted for a wall
     start_pose: [1.2, 1.0, 0.0]  # the robot's true start pose: x, y, yaw (radians)
@@ -472,18 +473,20 @@ def _points(v: Any, file: str, key: str) -> FloatArray:
 
 
 def _check_line(line: FloatArray, where: str) -> FloatArray:
-    """An open line of at least 2 distinct points whose end is at least 1 m from its start (an
-    open curve, as the teaching decides)."""
-    from ..teaching.curves import OPEN_CURVE_DISTANCE_M
+    """An open line of at least 2 distinct points that the teaching takes for an open curve: its
+    end at least 1 m from its start, or a shorter, nearly straight one (``LineRules``)."""
+    from ..teaching.curves import LineRules, is_open_curve
 
     p = distinct_vertices(line) if line.ndim == 2 and line.shape[1:] == (2,) else line
     if p.ndim != 2 or p.shape[1:] != (2,) or len(p) < 2 or not np.all(np.isfinite(p)):
         raise ConfigError(f"{where}: key 'border': expected an open line of at least 2 points [x, y]")
-    gap = float(np.hypot(*(p[-1] - p[0])))
-    if gap < OPEN_CURVE_DISTANCE_M:
+    rules = LineRules()
+    if not is_open_curve(p, rules):
+        gap = float(np.hypot(*(p[-1] - p[0])))
         raise ConfigError(
-            f"{where}: key 'border': a line's end must be at least {OPEN_CURVE_DISTANCE_M:g} m from its start "
-            f"(else it is taught as a closed border), got {gap:.2f} m"
+            f"{where}: key 'border': a line's end must be at least {rules.open_distance_m:g} m from its start, "
+            f"or {rules.short_open_m:g} m in a nearly straight line (else it is taught as a closed border), "
+            f"got {gap:.2f} m"
         )
     return np.asarray(p, dtype=np.float64)
 

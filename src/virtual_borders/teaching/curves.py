@@ -55,6 +55,13 @@ class LineRules:
 
     enabled: bool = False
     open_distance_m: float = OPEN_CURVE_DISTANCE_M
+    # A shorter recording is an open line too when it is nearly straight: its ends at least
+    # ``short_open_m`` apart and at least ``straight_fraction`` of its length (simplified within
+    # ``simplify_m``, so jitter does not count). A wall across a doorway records only 0.3-0.6 m:
+    # the robot begins at the line's first point and stops its follow distance short of the
+    # cube held at the far jamb. A loop that stops short of its start is never that straight.
+    short_open_m: float = 0.3
+    straight_fraction: float = 0.8
     on_line_m: float = 0.2
     side_margin_m: float = 0.4
     extend_m: float = DEFAULT_EXTEND_M
@@ -66,10 +73,15 @@ class LineRules:
     def __post_init__(self) -> None:
         if not isinstance(self.enabled, bool):
             raise ConfigError(f"LineRules.enabled: expected true or false, got {self.enabled!r}")
-        for name in ("open_distance_m", "on_line_m", "side_margin_m", "extend_m", "wall_width_m", "simplify_m"):
+        for name in ("open_distance_m", "short_open_m", "on_line_m", "side_margin_m", "extend_m", "wall_width_m",
+                     "simplify_m"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"LineRules.{name}: expected a number > 0, got {v!r}")
+        if not (isinstance(self.straight_fraction, (int, float)) and 0.0 < self.straight_fraction <= 1.0):
+            raise ConfigError(
+                f"LineRules.straight_fraction: expected a fraction in (0, 1], got {self.straight_fraction!r}"
+            )
         if self.side_margin_m <= self.on_line_m:
             raise ConfigError(
                 f"LineRules.side_margin_m: expected more than on_line_m = {self.on_line_m:g}, "
@@ -77,10 +89,20 @@ class LineRules:
             )
 
 
-def is_open_curve(path: ArrayLike, open_distance_m: float = OPEN_CURVE_DISTANCE_M) -> bool:
-    """Whether the recording's end is at least ``open_distance_m`` from its start."""
+def is_open_curve(path: ArrayLike, rules: LineRules | None = None) -> bool:
+    """Whether the recording is an open line (``LineRules``): its end at least
+    ``open_distance_m`` from its start, or a shorter, nearly straight one."""
+    r = rules or LineRules()
     p = as_points(path)
-    return len(p) >= 2 and math.hypot(*(p[-1] - p[0])) >= open_distance_m
+    if len(p) < 2:
+        return False
+    gap = math.hypot(*(p[-1] - p[0]))
+    if gap >= r.open_distance_m:
+        return True
+    if gap < r.short_open_m:
+        return False
+    length = float(np.sum(np.hypot(*np.diff(simplify(p, r.simplify_m, closed=False), axis=0).T)))
+    return gap >= r.straight_fraction * length
 
 
 def line_from_path(path: ArrayLike, tolerance_m: float, what: str = "recorded path") -> FloatArray:

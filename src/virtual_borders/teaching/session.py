@@ -565,30 +565,40 @@ class TeachingSession:
 
     def _is_open_recording(self) -> bool:
         """Whether the recording is an open curve: its end (after cutting a closing overshoot)
-        ``lines.open_distance_m`` or more from its start."""
+        ``lines.open_distance_m`` or more from its start, or a shorter, nearly straight line
+        (``LineRules.short_open_m``)."""
         if not self.config.lines.enabled:
             return False  # an open recording then fails as a polygon that does not close
+        rules = self.config.lines
         path = self._path_for(self.config.border_source)
         path = trim_closing_overshoot(path, self.config.close_loop_distance_m)
-        return is_open_curve(path, self.config.lines.open_distance_m)
+        if is_open_curve(path, rules):
+            return True
+        # A short line (a doorway) may leave almost no trail: the cube was already held at the far
+        # jamb, ahead of the robot, and the trail is cut where the robot stopped short of it. Then
+        # the robot's own path tells, while the trail is too short to have gone round any area.
+        length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
+        return length < rules.open_distance_m and is_open_curve(self._recorder.path, rules)
 
     def _line_or_reason(self, source: BorderSource) -> FloatArray | str:
         path = self._path_for(source)
         robot = self._recorder.path
-        if len(robot) and len(path) > 2:
-            # The line ends where the robot stopped: the person held the cube on past the end to
-            # bring it there, and that stretch of the trail is not part of the line.
-            end = robot[-1]
-            k = int(np.argmin(np.hypot(*(path - end).T)))
-            if float(np.hypot(*(path[k] - end))) <= self.config.controller.stop_distance_m + 0.1:
-                path = np.vstack([path[: k + 1], end.reshape(1, 2)])
-            # And it begins where the robot stood when blue was shown (the cube was already
+        if len(robot) and len(path) >= 2:
+            # The line begins where the robot stood when blue was shown (the cube was already
             # ahead of it, so the trail begins a lead's length into the line).
             start = robot[0]
             k = int(np.argmin(np.hypot(*(path - start).T)))
             reach = self.config.controller.stop_distance_m + 0.5
             if k < len(path) - 1 and float(np.hypot(*(path[k] - start))) <= reach:
                 path = np.vstack([start.reshape(1, 2), path[k:]])
+            # And it ends where the robot stopped: the person held the cube on past the end to
+            # bring it there, and that stretch of the trail is not part of the line. (In this
+            # order a short line, whose trail lies wholly ahead of where the robot stopped, runs
+            # from the robot's start to its stop.)
+            end = robot[-1]
+            k = int(np.argmin(np.hypot(*(path - end).T)))
+            if float(np.hypot(*(path[k] - end))) <= self.config.controller.stop_distance_m + 0.1:
+                path = np.vstack([path[: k + 1], end.reshape(1, 2)])
         try:
             return line_from_path(path, self.config.lines.simplify_m, _SOURCE_NAMES[source])
         except BorderError as exc:
@@ -760,14 +770,15 @@ class TeachingSession:
         what = _SOURCE_NAMES[source]
         cfg = self.config
         ends = trim_closing_overshoot(path, cfg.close_loop_distance_m)
-        if is_open_curve(ends, cfg.lines.open_distance_m):
+        if is_open_curve(ends, cfg.lines):
             # Closing the gap with a straight line would make up a border nobody walked (and may
             # put the keep-off point on the wrong side of it): an area must be walked round.
             gap = float(np.hypot(*(ends[-1] - ends[0])))
             off = "" if cfg.lines.enabled else ", and teaching lines is off"
             return (
                 f"{what}: the recording ended {gap:.2f} m from where it began, not back at the "
-                f"start (at least {cfg.lines.open_distance_m:g} m is an open line{off}); walk on "
+                f"start (at least {cfg.lines.open_distance_m:g} m, or {cfg.lines.short_open_m:g} m in a nearly "
+                f"straight line, is an open line{off}); walk on "
                 "round the area to the start before showing red"
             )
         try:

@@ -100,6 +100,8 @@ class TeacherPhase(Enum):
 _TANGENT_ANCHOR_M = 0.2
 # At the start the robot is turned onto the first edge unless it already heads along it (deg).
 _START_ALIGN_DEG = 10.0
+# How far past an open line's end the person may carry the cube (m), floor permitting.
+_BEYOND_LINE_M = 1.0
 
 
 class _Manoeuvre(Enum):
@@ -323,7 +325,7 @@ class BorderPath:
         corner_angle_deg: float = 30.0,
         spacing: float = 0.01,
         closed: bool = True,
-        beyond_m: float = 1.0,
+        beyond_m: float = _BEYOND_LINE_M,
     ) -> None:
         self.closed = closed
         if not closed:
@@ -488,6 +490,16 @@ class Teacher:
         self._s_cube: float | None = None
         self._robot_stop_m = robot_stop_m
         self.log: list[tuple[float, str]] = []
+        if not closed and free_at is not None:
+            # Past a line's end the person carries the cube only as far as there is floor: at a
+            # doorway's jamb they stop, where the robot still sees it. (A shelf's inside may load
+            # as free behind its outline; walking on into it, the cube would vanish behind the jamb.)
+            path = self.path
+            end = path.index(path.length)
+            blocked = next((k for k in range(end, len(path.points)) if not self._standable(path.points[k])), None)
+            if blocked is not None:
+                beyond = max(float(path.s[blocked] - path.length) - 0.01, 0.01)
+                self.path = BorderPath(border, config.corner_angle_deg, closed=False, beyond_m=beyond)
 
     def _normal(self, n: int) -> FloatArray:
         return np.asarray(self._rng.standard_normal(n), dtype=np.float64)
