@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from kinds_helpers import DOOR_Y, LEFT_ROOM, PARTITION_X, RIGHT_ROOM, connected, lab_with_door
 
 from virtual_borders import Split, Wall
 from virtual_borders.errors import ConfigError
@@ -79,6 +80,30 @@ def test_a_wall_across_the_depot_shelf_gap_is_taught_and_closes_it() -> None:
     # The drawn part is where the robot went; the ends reach the jambs (x 16.05 and 17.7 m).
     ends = result.border.polyline[[0, -1], 0]
     assert ends.min() == pytest.approx(16.05, abs=0.06) and ends.max() == pytest.approx(17.7, abs=0.06)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_wall_across_a_doorway_is_taught_with_the_cube(tmp_path: Path, seed: int) -> None:
+    """A 0.9 m doorway in a partition, the real marker interface on rendered frames. Led to one
+    side of the doorway, the robot hardly moves while the person carries the cube to the other
+    jamb: the line runs from where the robot stood when blue was shown to where red was first
+    shown, and its ends reach the jambs. Before, the recording was no open line (under 1 m) and
+    the teaching failed as a path around no area."""
+    from virtual_borders.io.mapfile import save_map
+
+    prior = save_map(lab_with_door(), tmp_path / "lab_door.yaml")
+    x = 0.5 * (PARTITION_X[0] + PARTITION_X[1])
+    doc = {
+        "name": "doorway", "map": str(prior), "kind": "wall",
+        "border": [[x, DOOR_Y[0] + 0.15], [x, DOOR_Y[1] - 0.15]],
+        "start_pose": [4.0, DOOR_Y[0] + 0.1 * seed - 0.05, 0.75 * math.pi],
+        "interface": "markers", "teacher": {"style": "walk"}, "seed": seed, "time_limit_s": 200,
+    }
+    result = run_scenario(scenario_from_dict(doc))
+    assert result.success, result.reason
+    assert isinstance(result.border, Wall)
+    assert connected(result.prior, LEFT_ROOM, RIGHT_ROOM)
+    assert not connected(result.posterior, LEFT_ROOM, RIGHT_ROOM)
 
 
 def test_red_between_on_the_line_and_beside_it_fails_as_ambiguous() -> None:

@@ -121,6 +121,7 @@ class TeachingSession:
     _line: FloatArray | None
     _keepoff_obs: KeepOffObservation | None
     _final_pose: Pose2D | None
+    _red_at: FloatArray | None  # where red was first shown (map frame), at the end of recording
     _still_anchor: Pose2D | None
     _still_since: float | None
     _target_map: FloatArray | None
@@ -294,6 +295,7 @@ class TeachingSession:
         self._line = None
         self._keepoff_obs = None
         self._final_pose = None
+        self._red_at = None
         self._still_anchor = None
         self._still_since = None
         self._target_map = None
@@ -353,6 +355,7 @@ class TeachingSession:
             self.finished_t = t
             self._keepoff_obs = None
             self._final_pose = pose
+            self._red_at = None if self._target_map is None else self._target_map.copy()
             self._still_anchor, self._still_since = None, t
             if self._is_open_recording():
                 line = self._line_or_reason(self.config.border_source)
@@ -578,7 +581,20 @@ class TeachingSession:
         # jamb, ahead of the robot, and the trail is cut where the robot stopped short of it. Then
         # the robot's own path tells, while the trail is too short to have gone round any area.
         length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
-        return length < rules.open_distance_m and is_open_curve(self._recorder.path, rules)
+        return length < rules.open_distance_m and (
+            is_open_curve(self._recorder.path, rules) or self._two_point_line() is not None
+        )
+
+    def _two_point_line(self) -> FloatArray | None:
+        """A line too short for the robot to record (a doorway): led to its first point, the
+        robot hardly moves while the person carries the cube to the far jamb, and the trail is
+        cut where it stopped. Then the line runs from where the robot stood when blue was shown
+        to where red was first shown, if that is at least ``lines.short_open_m`` away."""
+        robot = self._recorder.path
+        red = self._red_at
+        if red is None or len(robot) == 0 or float(np.hypot(*(red - robot[0]))) < self.config.lines.short_open_m:
+            return None
+        return np.vstack([robot[0], red])
 
     def _line_or_reason(self, source: BorderSource) -> FloatArray | str:
         path = self._path_for(source)
@@ -599,6 +615,9 @@ class TeachingSession:
             k = int(np.argmin(np.hypot(*(path - end).T)))
             if float(np.hypot(*(path[k] - end))) <= self.config.controller.stop_distance_m + 0.1:
                 path = np.vstack([path[: k + 1], end.reshape(1, 2)])
+        two = self._two_point_line()
+        if two is not None and not is_open_curve(path, self.config.lines):
+            path = two
         try:
             return line_from_path(path, self.config.lines.simplify_m, _SOURCE_NAMES[source])
         except BorderError as exc:
