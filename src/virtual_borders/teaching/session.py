@@ -569,7 +569,8 @@ class TeachingSession:
     def _is_open_recording(self) -> bool:
         """Whether the recording is an open curve: its end (after cutting a closing overshoot)
         ``lines.open_distance_m`` or more from its start, or a shorter, nearly straight line
-        (``LineRules.short_open_m``)."""
+        (``LineRules.short_open_m``); with a trail too short to have gone round any area, also
+        when the robot's own path is such a line or ``_two_point_line`` gives one."""
         if not self.config.lines.enabled:
             return False  # an open recording then fails as a polygon that does not close
         rules = self.config.lines
