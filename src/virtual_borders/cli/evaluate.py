@@ -64,11 +64,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
     q = sub.add_parser(
         "evaluate-lines",
-        help="teach the 9 line borders (walls and splits of the lab, a split of tb3_sandbox, walls of the depot) "
+        help="teach the 11 line borders (walls and splits of the lab, a split of tb3_sandbox, walls of the depot, "
+             "walls across two doorways) "
              "and write their table",
         description=(
             "Teach each line border of the evaluation (three splits and two walls across the built-in lab, "
-            "a split of the tb3_sandbox arena, three walls across gaps of the depot) "
+            "a split of the tb3_sandbox arena, three walls across gaps of the depot, walls across a 0.9 m and a "
+            "1.2 m doorway of the lab split by a partition) "
             "TRIALS times in the simulator and write lines.md (the table: splits by region IoU, walls by "
             "whether they close their opening and by the line's deviation) and lines.csv into DIR."
         ),

@@ -1,9 +1,10 @@
 """The line-border evaluation: walls and splits taught with the cube in simulation.
 
-Nine line borders (``LINE_BORDERS``): three splits and two walls across the built-in lab, a split
-of the tb3_sandbox arena, and three walls across gaps of the depot (two maps of nav2_bringup,
+Eleven line borders (``LINE_BORDERS``): three splits and two walls across the built-in lab, a split
+of the tb3_sandbox arena, three walls across gaps of the depot (two maps of nav2_bringup,
 shipped in the package): the two aisles between the east ends of the shelf rows and the building's
-wall, and the 1.65 m gap between two shelf blocks. Each line is drawn short of the walls (the
+wall, and the 1.65 m gap between two shelf blocks; and walls across a 0.9 m and a 1.2 m doorway of
+the lab split by a partition (maps made here, shipped in the package). Each line is drawn short of the walls (the
 teaching extends its ends to them). Each is taught in ``trials`` trials (start pose and seed vary)
 and scored:
 
@@ -57,6 +58,10 @@ class LineBorder:
 # The TurtleBot3 sandbox and the depot of nav2_bringup, shipped in the package (data/maps/PROVENANCE.txt).
 TB3_SANDBOX = "package:maps/tb3_sandbox.yaml"
 DEPOT = "package:maps/depot.yaml"
+# The built-in lab split in two by a 10 cm partition (x 3.0-3.1 m) with one doorway, 0.9 m
+# (y 1.2-2.1 m) or 1.2 m (y 1.05-2.25 m) wide (PROVENANCE.txt says how they were made).
+DOORWAY_090 = "package:maps/lab_doorway_090.yaml"
+DOORWAY_120 = "package:maps/lab_doorway_120.yaml"
 
 
 def map_reference(name: str) -> str:
@@ -100,6 +105,15 @@ LINE_BORDERS: tuple[LineBorder, ...] = (
     LineBorder("depot_wall_shelf_gap", DEPOT, "wall", ((16.6, 3.2), (17.6, 3.2)),
                ((16.8, 2.2, 1.6), (17.2, 2.0, 2.0), (16.4, 2.3, 1.2), (16.9, 3.9, -1.6), (17.3, 4.2, -2.2)),
                probes=((17.1, 2.9), (17.1, 3.5)), box=(16.0, 2.7, 17.75, 3.7)),
+    # A wall across a doorway, drawn 0.15 m short of both jambs. Led to one side of it, the
+    # robot hardly moves while the person carries the cube to the other jamb. It starts in the
+    # right-hand room, facing the doorway.
+    LineBorder("lab_wall_doorway_090", DOORWAY_090, "wall", ((3.05, 1.35), (3.05, 1.95)),
+               ((4.0, 1.15, 2.36), (4.0, 1.25, 2.36), (4.1, 1.35, 2.6), (4.2, 1.6, 3.0), (3.9, 1.0, 2.2)),
+               probes=((2.5, 1.65), (3.6, 1.65))),
+    LineBorder("lab_wall_doorway_120", DOORWAY_120, "wall", ((3.05, 1.2), (3.05, 2.1)),
+               ((4.0, 1.0, 2.36), (4.0, 1.1, 2.36), (4.1, 1.2, 2.6), (4.2, 1.5, 3.0), (3.9, 0.9, 2.2)),
+               probes=((2.5, 1.65), (3.6, 1.65))),
 )
 
 
