@@ -173,6 +173,10 @@ def ros2_run(scenario: Path, log_dir: Path) -> dict[str, float | str]:
         if watcher.done is None or watcher.mask_at is None or watcher.ready is None:
             raise SystemExit(f"no outcome within {TIMEOUT_S:.0f} s; see {log_dir}")
         (w0, s0), (w1, s1, outcome) = watcher.ready, watcher.done
+        if not (s1 - s0 > 0 and w1 - w0 > 0):
+            # The watcher saw the node idle only at the end (it joined late, on a loaded machine):
+            # no teaching was timed, and a ratio of nothing would read as a slow run.
+            raise SystemExit(f"no teaching time measured ({s1 - s0:.1f} s simulated); rerun on a quieter machine")
         before = [t for t in watcher.frame_done if t < watcher.mask_at]
         latency = watcher.mask_at - before[-1] if before else float("nan")
         return {"rtf": (s1 - s0) / (w1 - w0), "sim_s": s1 - s0, "wall_s": w1 - w0, "mask_ms": 1000 * latency,
