@@ -4,7 +4,8 @@ Runs ``vborders ros2 sim --lockstep`` and ``vborders ros2 teach`` as processes o
 (localhost discovery) with an rclpy client in this process, for
 
 * the demo scenario (the carpet in the built-in lab): real-time factor of the whole teaching
-  (simulated seconds on /clock per wall second, from the node being ready to the outcome),
+  (simulated seconds per wall second, from the first camera frame the node reports handled to
+  the last before the outcome, read off the frames' stamps),
   beside the in-process baseline of the same scenario (``sim.runner.run_scenario``, no ROS) timed
   in the same run; target >= 5x;
 * the lab and the Willow Garage map (tests/data/maps/willow_garage, a border placed automatically
@@ -87,46 +88,41 @@ class Watcher:
         from nav_msgs.msg import OccupancyGrid as GridMsg
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
-        from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Header, String
 
         from virtual_borders.ros2.messages import seconds
-        from virtual_borders.ros2.node import latched_qos, sensor_qos
+        from virtual_borders.ros2.node import latched_qos
 
         self.ctx = rclpy.context.Context()
         rclpy.init(context=self.ctx)
         self.node = Node("vborders_bench", context=self.ctx)
-        self.clock = (0.0, 0.0)  # (wall, simulated) of the last /clock
-        self.ready: tuple[float, float] | None = None
+        self.ready: tuple[float, float] | None = None  # (wall, simulated) of the first frame handled
+        self.last_done: tuple[float, float] | None = None  # the same of the latest
         self.done: tuple[float, float, str] | None = None
         self.frame_done: list[float] = []
         self.mask_at: float | None = None
         n = self.node
 
-        self.idle = False
-
-        def on_clock(msg: Any) -> None:
-            self.clock = (time.perf_counter(), seconds(msg.clock))
-            if self.idle and self.ready is None:
-                self.ready = self.clock  # the first tick with the node ready
-
-        def on_state(msg: Any) -> None:
-            self.idle = self.idle or msg.data == "idle"
-
+        # Time is read off the frames the node reports handled: each carries its simulated stamp,
+        # and lock-step time runs only while frames are handled. (Not from the node's latched
+        # "idle" state or from /clock: this client's discovery of either may come late, and a
+        # run was then timed from its end, or from no clock at all.)
         def on_outcome(msg: Any) -> None:
-            if self.done is None:
-                self.done = (*self.clock, msg.data)
+            if self.done is None and self.last_done is not None:
+                self.done = (*self.last_done, msg.data)
 
-        def on_done(_msg: Any) -> None:
-            self.frame_done.append(time.perf_counter())
+        def on_done(msg: Any) -> None:
+            now = time.perf_counter()
+            self.frame_done.append(now)
+            self.last_done = (now, seconds(msg.stamp))
+            if self.ready is None:
+                self.ready = self.last_done
 
         def on_mask(msg: Any) -> None:
             if self.mask_at is None and 100 in memoryview(msg.data).tobytes():
                 self.mask_at = time.perf_counter()
 
         self.subs = [
-            n.create_subscription(Clock, "/clock", on_clock, sensor_qos(1)),
-            n.create_subscription(String, "/virtual_borders/state", on_state, latched_qos(10)),
             n.create_subscription(String, "/virtual_borders/outcome", on_outcome, latched_qos(10)),
             n.create_subscription(Header, "/virtual_borders/frame_done", on_done, 10),
             n.create_subscription(GridMsg, "/virtual_borders/keepout_mask", on_mask, latched_qos()),
@@ -174,8 +170,8 @@ def ros2_run(scenario: Path, log_dir: Path) -> dict[str, float | str]:
             raise SystemExit(f"no outcome within {TIMEOUT_S:.0f} s; see {log_dir}")
         (w0, s0), (w1, s1, outcome) = watcher.ready, watcher.done
         if not (s1 - s0 > 0 and w1 - w0 > 0):
-            # The watcher saw the node idle only at the end (it joined late, on a loaded machine):
-            # no teaching was timed, and a ratio of nothing would read as a slow run.
+            # No frame handled before the outcome reached this client: nothing was timed, and a
+            # ratio of nothing would read as a slow run.
             raise SystemExit(f"no teaching time measured ({s1 - s0:.1f} s simulated); rerun on a quieter machine")
         before = [t for t in watcher.frame_done if t < watcher.mask_at]
         latency = watcher.mask_at - before[-1] if before else float("nan")
