@@ -129,18 +129,8 @@ class RecordingBridge(BridgeCore):
     def _wait_for_node(self) -> None:
         pass
 
-    def _info(self, message: str) -> None:
-        self.log.append(("info", message))
-
-    def _warn(self, message: str) -> None:
-        self.log.append(("warn", message))
-
-    _warn_throttled = _warn
-
-    def _error(self, message: str) -> None:
-        self.log.append(("error", message))
-
-    _error_throttled = _error
+    def _log(self, level: str, message: str, throttled: bool = False) -> None:
+        self.log.append((level, message))
 
 
 def test_the_shared_loop_stops_at_the_time_limit_after_a_restart_and_applies_dropout_and_jump() -> None:

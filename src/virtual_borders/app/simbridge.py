@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +25,9 @@ SIM_NODE_NAME = "virtual_borders_sim"
 # ROS time 0 means "no time" (and tf's "latest"): simulated second s is published as s + this.
 STAMP_OFFSET_S = 1.0
 CAMERA_FRAME = "camera_optical_frame"
+# The bridge's log levels, and how often a repeated warning (a dropout, a collision) is logged (s).
+LogLevel = Literal["info", "warn", "error"]
+LOG_THROTTLE_S = 5.0
 
 
 @dataclass(frozen=True)
@@ -149,7 +152,7 @@ class BridgeCore:
         with self._lock:
             self._restart = True
         message = "a new trial begins at the next tick"
-        self._info(f"restart requested: {message}")
+        self._log("info", f"restart requested: {message}")
         return message
 
     # ------------------------------------------------------------- the loop
@@ -169,10 +172,10 @@ class BridgeCore:
                     sim.restart()
                     self._restarted()
             if restart:
-                self._info(f"trial {sim.trial} started at t = {sim.t:.2f} s")
+                self._log("info", f"trial {sim.trial} started at t = {sim.t:.2f} s")
             limit = sim.scenario.time_limit_s
             if sim.trial_time >= limit:
-                self._error(f"trial {sim.trial} failed: time limit of {limit:g} s reached (scenario key "
+                self._log("error", f"trial {sim.trial} failed: time limit of {limit:g} s reached (scenario key "
                             "time_limit_s); the simulator stops")
                 return 1
             stamp = self._stamp(sim.t)
@@ -181,14 +184,14 @@ class BridgeCore:
             if dropped:
                 d = opts.camera_dropout
                 assert d is not None
-                self._warn_throttled(f"camera dropout from {d[0]:g} s for {d[1]:g} s (trial time)")
+                self._log("warn", f"camera dropout from {d[0]:g} s for {d[1]:g} s (trial time)", throttled=True)
                 if opts.lockstep:
                     # Nothing to wait for: run at the wall clock's pace, as the stall would on a
                     # robot, so the other nodes' timers see the time pass.
                     time.sleep(sim.dt)
             collision = advance(sim, self._send, self.command, dropped)
             if collision is not None:
-                self._error_throttled(f"{collision.message}: the base stopped")
+                self._log("error", f"{collision.message}: the base stopped", throttled=True)
             if not opts.lockstep:
                 pause = pace_sleep_s(sim.t - sim0, time.monotonic() - wall0, opts.speed)
                 if pause > 0:
@@ -215,7 +218,7 @@ class BridgeCore:
         """The teaching node did not answer a frame in time: said once, then the loop goes on."""
         if not self._warned_late:
             self._warned_late = True
-            self._warn(f"the teaching node did not report frame {stamp_s:.3f} within "
+            self._log("warn", f"the teaching node did not report frame {stamp_s:.3f} within "
                        f"{self.options.lockstep_timeout_s:.1f} s (wall); going on")
 
     def dropped(self, trial_time: float) -> bool:
@@ -268,17 +271,6 @@ class BridgeCore:
     def _restarted(self) -> None:
         """A new trial has begun (the world was reset)."""
 
-    def _info(self, message: str) -> None:
-        raise NotImplementedError
-
-    def _warn(self, message: str) -> None:
-        raise NotImplementedError
-
-    def _warn_throttled(self, message: str) -> None:
-        raise NotImplementedError
-
-    def _error(self, message: str) -> None:
-        raise NotImplementedError
-
-    def _error_throttled(self, message: str) -> None:
+    def _log(self, level: LogLevel, message: str, throttled: bool = False) -> None:
+        """Log ``message`` at ``level``; ``throttled``: at most once every ``LOG_THROTTLE_S``."""
         raise NotImplementedError

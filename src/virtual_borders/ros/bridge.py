@@ -32,9 +32,11 @@ from typing import Any
 
 from ..app.simbridge import (
     CAMERA_FRAME,
+    LOG_THROTTLE_S,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
     BridgeCore,
+    LogLevel,
     SimBridgeOptions,
     summary,
 )
@@ -112,20 +114,12 @@ class SimBridge(BridgeCore):
     def _stamp(self, t: float) -> Any:
         return self._rospy.Time.from_sec(t + STAMP_OFFSET_S)
 
-    def _info(self, message: str) -> None:
-        self._rospy.loginfo(message)
-
-    def _warn(self, message: str) -> None:
-        self._rospy.logwarn(message)
-
-    def _warn_throttled(self, message: str) -> None:
-        self._rospy.logwarn_throttle(5.0, message)
-
-    def _error(self, message: str) -> None:
-        self._rospy.logerr(message)
-
-    def _error_throttled(self, message: str) -> None:
-        self._rospy.logerr_throttle(5.0, message)
+    def _log(self, level: LogLevel, message: str, throttled: bool = False) -> None:
+        name = {"info": "loginfo", "warn": "logwarn", "error": "logerr"}[level]
+        if throttled:
+            getattr(self._rospy, name + "_throttle")(LOG_THROTTLE_S, message)
+        else:
+            getattr(self._rospy, name)(message)
 
     def _send(self, frame: CameraFrame) -> None:
         stamp = self._stamp(frame.t)

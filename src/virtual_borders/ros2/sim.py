@@ -27,9 +27,11 @@ from typing import Any
 from ..app.rosmsg import Encoding, fill_pose, velocity_from_twist
 from ..app.simbridge import (
     CAMERA_FRAME,
+    LOG_THROTTLE_S,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
     BridgeCore,
+    LogLevel,
     SimBridgeOptions,
     summary,
 )
@@ -58,7 +60,7 @@ class SimBridge2(BridgeCore):
 
         super().__init__(options, sim)
         self.node = node
-        self._log = node.get_logger()
+        self._logger = node.get_logger()
         self._Odometry, self._Clock, self._Amcl = Odometry, Clock, PoseWithCovarianceStamped
         self._Image, self._CameraInfo, self._String = Image, CameraInfo, String
         self._encoding = Encoding(options.encoding)
@@ -99,20 +101,12 @@ class SimBridge2(BridgeCore):
     def _restarted(self) -> None:
         self._map_from_odom = None  # amcl_pose again at the new trial's first tick
 
-    def _info(self, message: str) -> None:
-        self._log.info(message)
-
-    def _warn(self, message: str) -> None:
-        self._log.warning(message)
-
-    def _warn_throttled(self, message: str) -> None:
-        self._log.warning(message, throttle_duration_sec=5.0)
-
-    def _error(self, message: str) -> None:
-        self._log.error(message)
-
-    def _error_throttled(self, message: str) -> None:
-        self._log.error(message, throttle_duration_sec=5.0)
+    def _log(self, level: LogLevel, message: str, throttled: bool = False) -> None:
+        log = getattr(self._logger, {"info": "info", "warn": "warning", "error": "error"}[level])
+        if throttled:
+            log(message, throttle_duration_sec=LOG_THROTTLE_S)
+        else:
+            log(message)
 
     def _send(self, frame: CameraFrame) -> None:
         stamp = self._stamp(frame.t)
@@ -138,7 +132,7 @@ class SimBridge2(BridgeCore):
             self.node.count_publishers(opts.frame_done_topic) == 0 or self._image_pub.get_subscription_count() == 0
         ):
             if time.monotonic() > deadline:
-                self._log.warning(f"no teaching node ({opts.frame_done_topic}, camera subscriber) after "
+                self._logger.warning(f"no teaching node ({opts.frame_done_topic}, camera subscriber) after "
                                   f"{opts.wait_for_node_s:.0f} s; running anyway")
                 return
             self._clock_pub.publish(self._Clock(clock=self._stamp(self.sim.t)))
