@@ -267,6 +267,44 @@ def test_a_robot_turning_after_a_person_who_walks_on_round_the_corner_is_not_a_l
     assert float(np.min(np.hypot(out[:, 0] - pivot[0], out[:, 1] - pivot[1]))) > 0.1
 
 
+def test_a_robot_turning_after_a_person_who_overshot_and_came_back_is_not_a_led_corner() -> None:
+    """The person carries the cube 0.4 m past the corner (2, 0); the follower stops 0.6 m short
+    of it, at (1.8, 0.08). The person walks back towards the robot, then on round it at the
+    nearest range its camera sees, while it turns on the spot after the cube: an arc round a
+    robot turning standing, as when it is led. But a person leading holds the cube past the
+    corner and only then swings it round; this one brought it 0.18 m back first. Before, that
+    read as led and the corner was cut through the robot's spot, 0.2 m inside it."""
+    pivot = np.array([1.8, 0.08])
+    edge1 = [(x, 0.0) for x in np.linspace(0.0, 2.4, 97)]
+    back = [(x, 0.0) for x in np.linspace(2.375, 2.22, 7)]
+    r0 = float(np.hypot(2.22 - pivot[0], pivot[1]))
+    a0 = math.atan2(-pivot[1], 2.22 - pivot[0])
+    arc = [(pivot[0] + r0 * math.cos(a), pivot[1] + r0 * math.sin(a)) for a in np.linspace(a0, math.radians(80.0), 25)]
+    edge2 = [(2.0, y) for y in np.linspace(0.55, 2.0, 30)]
+    trail = np.array(edge1 + back + arc + edge2)
+    n1, n2, n3 = len(edge1), len(back), len(arc)
+    t_back = n1 * 0.05
+    t_turn = t_back + n2 * 0.25 + 0.5
+    t_end = t_turn + n3 * 0.2
+    tt = np.concatenate([np.arange(n1) * 0.05, t_back + np.arange(n2) * 0.25, t_turn + np.arange(n3) * 0.2,
+                         t_end + np.arange(len(edge2)) * 0.1])
+    track = []
+    for t in np.arange(0.0, tt[-1] + 0.05, 0.05):
+        if t < t_turn:
+            f = min(1.0, 0.4 * t / float(np.hypot(*pivot)))
+            track.append((t, f * pivot[0], f * pivot[1], 0.0))
+        elif t < t_end:
+            track.append((t, pivot[0], pivot[1], (t - t_turn) / (t_end - t_turn) * math.radians(80.0)))
+        else:
+            track.append((t, pivot[0], pivot[1] + min(1.5, 0.3 * (t - t_end)), math.radians(80.0)))
+    track_a = np.array(track)
+    out = fuse_border_path(trail, tt, track_a, FusionConfig(blend_m=0.0))
+    assert float(np.min(np.hypot(*(out - pivot).T))) > 0.05
+    # The same turn with the cube held where it came to, never brought back: led.
+    held = FusionConfig(blend_m=0.0, max_retreat_m=1.0)
+    assert float(np.min(np.hypot(*(fuse_border_path(trail, tt, track_a, held) - pivot).T))) < 1e-9
+
+
 def _led_round(pivot: tuple[float, float], arc_end_deg: float, creep_m_s: float = 0.0,
                standing_s: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A cube carried along y = 0 to 0.5 m past ``pivot``, where the robot has stopped, then swung
@@ -353,6 +391,8 @@ def test_the_far_trail_rule_is_validated() -> None:
         FusionConfig(on_trail_m=0.2, far_on_trail_m=0.1)
     with pytest.raises(ConfigError, match="far_in_place_fraction"):
         FusionConfig(far_in_place_fraction=1.5)
+    with pytest.raises(ConfigError, match="max_retreat_m"):
+        FusionConfig(max_retreat_m=-0.1)
 
 
 def test_border_variants_include_every_source() -> None:

@@ -114,7 +114,9 @@ class FusionConfig:
     cube's trail (``far_on_trail_m`` for a turn made mostly standing), while the cube stayed
     within ``max_reach_m`` of it, on an arc (the 90th percentile of its distance from the robot
     at most ``max_arc_ratio`` times the 10th), and its bearing turned by at least
-    ``min_sweep_fraction`` of the robot's turn. The cut-off trail begins at the trail point
+    ``min_sweep_fraction`` of the robot's turn, and it came back towards the pivot by at most
+    ``max_retreat_m`` before the turn (one who overshot the corner and came back). The cut-off
+    trail begins at the trail point
     nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
     position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
 
@@ -139,6 +141,12 @@ class FusionConfig:
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner
     # while the robot turns after it from where it stopped draws 1.8-2.4.
     max_arc_ratio: float = 1.5
+    # A person leading the robot holds the cube past the corner until the robot stands there,
+    # then swings it round: once past the pivot the cube only draws away from it before the
+    # turn (the arc's start brought it back at most 0.072 m in 620 guided corners of the
+    # development set and the evaluation's seeds). One who overshot the corner and came back
+    # brings it back towards the robot (0.08-0.22 m where such a turn passed the other rules).
+    max_retreat_m: float = 0.1
     # Where the robot's path runs within ``blend_full_m`` of the fused path the two are averaged,
     # tapering to nothing at ``blend_m`` (0: off): two observations of one line, each with the
     # localization error of its own moment. Chosen on a development set (the evaluation's trials

@@ -24,7 +24,9 @@ from the trail; one that stopped short of a walked corner turns after the person
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
 pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
-past the corner and the arc round the robot, the lobe, fall into the cut. The path's tail, where
+past the corner and the arc round the robot, the lobe, fall into the cut. A person who overshot
+a corner and came back to it, bringing the cube back towards the robot before it turned
+(``max_retreat_m``), did not lead it there. The path's tail, where
 the cube was still ahead of the robot when the recording ended, is cut where the path passes
 nearest to the robot's final position.
 
@@ -118,12 +120,17 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             if len(rel) >= 3 else math.inf
         )
         robot_turn = float(abs(th[hi] - th[lo]))
+        retreat = _retreat(trail, first, pivot, config.search_m)
         # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
         ds = np.diff(s[lo : hi + 1])
         dth = np.abs(np.diff(th[lo : hi + 1]))
         standing = ds / np.maximum(np.diff(t[lo : hi + 1]), 1e-6) < config.still_speed_m_s
         in_place = float(np.sum(dth[standing])) / max(float(np.sum(dth)), 1e-12)
-        led = in_place >= config.min_in_place_fraction and arc_ratio <= config.max_arc_ratio and (
+        led = (
+            in_place >= config.min_in_place_fraction
+            and arc_ratio <= config.max_arc_ratio
+            and retreat <= config.max_retreat_m
+        ) and (
             near <= config.on_trail_m
             or (near <= config.far_on_trail_m and in_place >= config.far_in_place_fraction)
         )
@@ -180,6 +187,22 @@ def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float, full_
         w = 0.5 * np.clip((blend_m - dist) / max(blend_m - full_m, 1e-9), 0.0, 1.0)
         out[lo : lo + chunk] = p + w[:, None] * (near - p)
     return out
+
+
+def _retreat(trail: FloatArray, first: int, pivot: FloatArray, search_m: float) -> float:
+    """How far (m) the cube came back towards ``pivot`` before the turn began (trail index
+    ``first``), after it last passed the pivot (within ``search_m`` back along the trail).
+
+    Leading the robot round a corner, a person holds the cube past the corner until the robot
+    stands there and then swings it round, so from the pivot the cube only draws away. A person
+    who overshot the corner and walks back to it brings the cube back towards the robot, which
+    stopped short of the corner and turns after it on the spot there."""
+    seg = np.hypot(*np.diff(trail[: first + 1], axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    lo = int(np.searchsorted(s, s[-1] - search_m))
+    dist = np.hypot(*(trail[lo : first + 1] - pivot).T)
+    passed = int(np.argmin(dist))
+    return float(np.max(dist[passed:]) - dist[-1])
 
 
 def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
