@@ -119,9 +119,10 @@ def test_parameters_reach_the_configs() -> None:
     p = params(
         camera_z=0.6, camera_pitch=0.3, green_id=5, blue_id=6, red_id=7, keep_off_method="paper",
         border_source="MARKER_TRAIL", max_linear_speed=0.25, stale_timeout=1, auto_save="true",
-        output_yaml="/tmp/x/out.yaml", keep_off_range=0.7,
+        output_yaml="/tmp/x/out.yaml", keep_off_range=0.7, obstacle_margin=0.12,
     )
     assert p.teaching.controller.keep_off_range_m == 0.7
+    assert p.teaching.controller.obstacle_margin_m == 0.12
     assert p.mount.z == 0.6 and p.mount.pitch == 0.3
     assert p.marker.ids == (5, 6, 7)
     assert p.teaching.keep_off_method is KeepOffMethod.PAPER
@@ -136,6 +137,7 @@ def test_parameters_reach_the_configs() -> None:
         ({"stale_timeout": -1.0}, r"~stale_timeout: expected a number > 0"),
         ({"rate": "fast"}, r"~rate: expected a finite number"),
         ({"keep_off_range": -0.1}, r"~keep_off_range: expected a number >= 0"),
+        ({"obstacle_margin": -0.01}, r"~obstacle_margin: expected a number >= 0"),
         ({"stop_distance": -0.5}, r"~stop_distance: expected a number >= 0"),
         ({"green_id": 1.5}, r"~green_id: expected an integer"),
         ({"keep_off_method": "guess"}, r"~keep_off_method: expected one of paper, exact"),

@@ -40,7 +40,7 @@ def test_defaults_are_valid_and_declared_with_descriptors(rclpy_context: Any) ->
 def test_values_are_read(rclpy_context: Any, tmp_path: Path) -> None:
     node = make_node(rclpy_context, "cmd_vel_stamped:=true", "camera_z:=0.31", "stale_timeout:=0.3",
                      f"output_yaml:={tmp_path / 'out.yaml'}", "keep_off_method:=paper",
-                     "keep_off_range:=0.0")
+                     "keep_off_range:=0.0", "obstacle_margin:=0.1")
     try:
         params = declare_and_read(node)
         assert params.cmd_vel_stamped is True
@@ -49,6 +49,7 @@ def test_values_are_read(rclpy_context: Any, tmp_path: Path) -> None:
         assert params.teach.output_yaml == tmp_path / "out.yaml"
         assert params.teach.teaching.keep_off_method.value == "paper"
         assert params.teach.teaching.controller.keep_off_range_m == 0.0  # backing off in Keep Off: off
+        assert params.teach.teaching.controller.obstacle_margin_m == pytest.approx(0.1)
     finally:
         node.destroy_node()
 

@@ -122,6 +122,9 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("max_angular_speed", ctrl.omega_max, float, "turn rate limit", positive=True, unit="rad/s"),
         P("robot_radius", ctrl.robot_radius_m, float, "robot disc radius: following never drives it "
           "into a mapped obstacle", positive=True, unit="m"),
+        P("obstacle_margin", ctrl.obstacle_margin_m, float, "clearance kept between the robot disc "
+          "and mapped obstacles, in the estimated pose: raise it when localization is worse than a "
+          "few centimetres", unit="m", nonnegative=True),
         P("keep_off_range", ctrl.keep_off_range_m, float, "in Keep Off the robot backs away slowly from a "
           "marker put down nearer than this, so that its camera sees the side shown (0: off)",
           unit="m", nonnegative=True),
@@ -228,6 +231,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
             v_max=v["max_linear_speed"],
             omega_max=v["max_angular_speed"],
             robot_radius_m=v["robot_radius"],
+            obstacle_margin_m=v["obstacle_margin"],
             keep_off_range_m=v["keep_off_range"],
         )
         teaching = dataclasses.replace(
