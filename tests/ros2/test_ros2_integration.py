@@ -226,7 +226,7 @@ def test_teach_cancel_undo_remove_save_and_stop_over_ros2(
     try:
         # 1. A teaching from start to end.
         wait_until("the first teaching's outcome", outcome_count(1), STARTUP_S + TEACHING_S, procs, log_dir)
-        assert client.outcomes[-1] == "done b1", logs(log_dir)
+        assert client.outcomes[-1] == "done b1: border taught", logs(log_dir)
         t_done = time.monotonic()
 
         # A subscriber started after the teaching gets the mask and the posterior (transient local).
@@ -262,9 +262,12 @@ def test_teach_cancel_undo_remove_save_and_stop_over_ros2(
         # 3. A third trial teaches b2; undo removes it, remove takes b1 by id.
         assert client.call("restart").success
         wait_until("the third trial's outcome", outcome_count(3), TEACHING_S, procs, log_dir)
-        assert client.outcomes[-1] == "done b2", client.outcomes
+        assert client.outcomes[-1] == "done b2: border taught", client.outcomes
         undone = client.call("undo")
         assert undone.success and "removed border b2" in undone.message, undone.message
+        # The latched outcome no longer announces b2 (before, it stayed "done b2").
+        wait_until("the removal on ~/outcome", outcome_count(4), SHORT_S, procs, log_dir)
+        assert client.outcomes[-1] == "removed b2: by ~/undo, 1 border left", client.outcomes
         after_undo = grid_from_msg(client.latest_grid("/virtual_borders/keepout_mask"))
         assert np.array_equal(after_undo.data, mask.data)  # b1 alone again
         client.remove_pub.publish(_string("b9"))
@@ -273,6 +276,8 @@ def test_teach_cancel_undo_remove_save_and_stop_over_ros2(
         client.remove_pub.publish(_string("b1"))
         wait_until("the removal of b1", lambda: len(client.removed) >= 2, SHORT_S, procs, log_dir)
         assert client.removed[-1].startswith("ok: removed border b1"), client.removed
+        wait_until("b1's removal on ~/outcome", outcome_count(5), SHORT_S, procs, log_dir)
+        assert client.outcomes[-1] == "removed b1: by ~/remove, 0 borders left", client.outcomes
         empty = grid_from_msg(client.latest_grid("/virtual_borders/keepout_mask"))
         assert not (empty.data == 100).any()
 

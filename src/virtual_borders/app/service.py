@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
@@ -105,6 +105,37 @@ class ServiceResult:
     markers_changed: bool = False
     state_changed: bool = False
     outcome: Outcome | None = None
+
+
+# The severities a front end logs at: one vocabulary for the ROS 1 and ROS 2 nodes and the
+# simulated robots' bridges.
+LogLevel = Literal["debug", "info", "warn", "error"]
+
+
+class FrontEnd(Protocol):
+    """What a middleware front end (the ROS 1 and the ROS 2 node) does on the service's word.
+
+    ``TeachingService.deliver`` and ``request`` decide what is sent, logged and published, in
+    which order and with which text, so the two nodes cannot drift apart; a front end only knows
+    its messages and publishers."""
+
+    def send(self, command: VelocityCommand) -> None:
+        """Publish a velocity command."""
+
+    def log(self, level: LogLevel, message: str) -> None:
+        """One log line."""
+
+    def publish_outcome(self, text: str) -> None:
+        """The latched outcome topic."""
+
+    def publish_maps(self) -> None:
+        """The posterior, the masks and the markers."""
+
+    def publish_markers(self) -> None:
+        """The border markers."""
+
+    def publish_state(self) -> None:
+        """The latched state topic."""
 
 
 def marker_interface_factory(marker: Any = None) -> InterfaceFactory:
@@ -485,15 +516,70 @@ class TeachingService:
         return "waiting" if self.session is None else self.session.state.value
 
     def outcome_text(self, outcome: Outcome) -> str:
-        """``done b3``, ``failed: <reason>`` or ``cancelled: <reason>``."""
+        """``done b3: border taught``, ``failed: <reason>`` or ``cancelled: <reason>``. A done
+        teaching keeps its reason: it may say the robot could not back off the new border."""
+        text = outcome.kind.value
         if outcome.kind is OutcomeKind.DONE and self.borders:
-            return f"done {self.borders[-1].id}"
-        return f"{outcome.kind.value}: {outcome.reason}"
+            text += f" {self.borders[-1].id}"
+        return f"{text}: {outcome.reason}" if outcome.reason else text
+
+    def announce(self, outcome: Outcome, front: FrontEnd) -> None:
+        """An ended teaching on the outcome topic and in the log."""
+        text = self.outcome_text(outcome)
+        front.log("info" if outcome.kind is OutcomeKind.DONE else "warn", f"teaching {text}")
+        front.publish_outcome(text)
+
+    def deliver(self, result: FrameResult, front: FrontEnd) -> None:
+        """Hand one frame's result to ``front``: the command first (the base waits on it), then
+        the events, the outcome and the save in the log, and what is to be republished."""
+        if result.command is not None:
+            front.send(result.command)
+        for ev in result.events:
+            front.log("debug" if ev.ignored else "info", f"event {ev.kind.name}: {ev.detail}")
+        if result.outcome is not None:
+            self.announce(result.outcome, front)
+        if result.save_error:
+            front.log("error", f"auto_save failed: {result.save_error}")
+        elif result.saved:
+            front.log("info", "saved " + ", ".join(str(p) for p in result.saved))
+        _republish(front, result.map_changed, result.markers_changed, result.state_changed)
+
+    def request(self, call: Callable[[], ServiceResult], by: str, front: FrontEnd) -> ServiceResult:
+        """Run one request (cancel, undo, remove, save; ``by`` names how it was asked, e.g.
+        ``~undo``) and hand its result to ``front``.
+
+        A border removed by it is announced on the outcome topic as well: that topic is latched,
+        and left at ``done b1`` it would go on announcing a border that is gone."""
+        before = [b.id for b in self.borders]
+        result = call()
+        after = [b.id for b in self.borders]
+        if result.command is not None:
+            front.send(result.command)
+        _republish(front, result.map_changed, result.markers_changed, result.state_changed)
+        if result.outcome is not None:
+            self.announce(result.outcome, front)
+        removed = [b for b in before if b not in after]
+        if result.success and removed:
+            n = len(after)
+            text = f"removed {', '.join(removed)}: by {by}, {n} border{'s' if n != 1 else ''} left"
+            front.log("info", f"teaching {text}")
+            front.publish_outcome(text)
+        front.log("info" if result.success else "warn", f"{by}: {result.message}")
+        return result
 
     def border_rows(self) -> list[dict[str, Any]]:
         from ..io.registry import borders_summary
 
         return borders_summary(self.borders)
+
+
+def _republish(front: FrontEnd, maps: bool, markers: bool, state: bool) -> None:
+    if maps:
+        front.publish_maps()  # the markers with them
+    elif markers:
+        front.publish_markers()
+    if state:
+        front.publish_state()
 
 
 def _points(p: FloatArray | None) -> list[list[float]]:

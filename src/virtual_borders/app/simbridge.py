@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,13 +20,13 @@ from numpy.typing import NDArray
 from ..core.geometry import Pose2D
 from ..sim.stepper import CameraFrame, Collision, SteppedSimulation
 from ..sim.teacher import TeacherPhase
+from .service import LogLevel
 
 SIM_NODE_NAME = "virtual_borders_sim"
 # ROS time 0 means "no time" (and tf's "latest"): simulated second s is published as s + this.
 STAMP_OFFSET_S = 1.0
 CAMERA_FRAME = "camera_optical_frame"
-# The bridge's log levels, and how often a repeated warning (a dropout, a collision) is logged (s).
-LogLevel = Literal["info", "warn", "error"]
+# How often a repeated warning (a dropout, a collision) is logged (s).
 LOG_THROTTLE_S = 5.0
 
 

@@ -30,13 +30,13 @@ import time
 from collections.abc import Sequence
 from typing import Any
 
+from ..app.service import LogLevel
 from ..app.simbridge import (
     CAMERA_FRAME,
     LOG_THROTTLE_S,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
     BridgeCore,
-    LogLevel,
     SimBridgeOptions,
     summary,
 )
@@ -51,7 +51,7 @@ from .convert import (
     fill_transform_matrix,
     velocity_from_twist,
 )
-from .node import import_rospy
+from .node import ROSPY_LOG, import_rospy
 
 
 class SimBridge(BridgeCore):
@@ -115,7 +115,7 @@ class SimBridge(BridgeCore):
         return self._rospy.Time.from_sec(t + STAMP_OFFSET_S)
 
     def _log(self, level: LogLevel, message: str, throttled: bool = False) -> None:
-        name = {"info": "loginfo", "warn": "logwarn", "error": "logerr"}[level]
+        name = ROSPY_LOG[level]
         if throttled:
             getattr(self._rospy, name + "_throttle")(LOG_THROTTLE_S, message)
         else:

@@ -37,9 +37,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ..app.service import LogLevel
 from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
-from ..teaching.events import Outcome, OutcomeKind
 from .convert import (
     FilterInfo,
     MarkerSpec,
@@ -56,7 +56,7 @@ from .convert import (
     pose2d_from_transform,
     speed_filter_info,
 )
-from .teach import NODE_NAME, FrameResult, ServiceResult, TeachCore, TeachParams, teach_params
+from .teach import NODE_NAME, ServiceResult, TeachCore, TeachParams, teach_params
 
 # Warnings about bad or stale inputs repeat at most this often, per kind of warning (s).
 _WARN_PERIOD_S = 5.0
@@ -154,6 +154,10 @@ class SteadyWatch:
         return f"no /clock message for {silent:.1f} s" if silent > self.clock_silent_s else ""
 
 
+# rospy's logging function for each LogLevel.
+ROSPY_LOG: dict[LogLevel, str] = {"debug": "logdebug", "info": "loginfo", "warn": "logwarn", "error": "logerr"}
+
+
 def import_rospy() -> Any:
     """rospy, or a ConfigError saying how to install it."""
     try:
@@ -221,7 +225,7 @@ class TeachNode:
             grid = load_map(params.prior_map_yaml)
             with self._lock:
                 self.core.set_prior(grid, params.prior_map_yaml)
-                self._publish_maps()
+                self.publish_maps()
             rospy.loginfo("prior map from %s (%d x %d cells)", params.prior_map_yaml, grid.width, grid.height)
             self._map_sub = None
         else:
@@ -245,7 +249,7 @@ class TeachNode:
         if params.web_port:  # the live web page, on the same service and lock (its starter comes from the CLI)
             if web is None:
                 raise ConfigError("parameter ~web_port: no web page in this process (start the node with vborders)")
-            self._web = web(self.core, self._lock, params.web_port, on_change=self._publish_maps, log=rospy.loginfo)
+            self._web = web(self.core, self._lock, params.web_port, on_change=self.publish_maps, log=rospy.loginfo)
 
     # ------------------------------------------------------------- inputs
 
@@ -261,8 +265,8 @@ class TeachNode:
             except VirtualBordersError as exc:
                 self._rospy.logerr("cannot use the prior map: %s", exc)
                 return
-            self._publish_maps()
-            self._publish_state()
+            self.publish_maps()
+            self.publish_state()
         self._rospy.loginfo("prior map from topic (%d x %d cells, %.3f m)", grid.width, grid.height, grid.resolution)
 
     def _on_camera_info(self, msg: Any) -> None:
@@ -277,7 +281,7 @@ class TeachNode:
                     "camera intrinsics: %d x %d, fx %.1f fy %.1f", intrinsics.width, intrinsics.height,
                     intrinsics.fx, intrinsics.fy,
                 )
-                self._publish_state()
+                self.publish_state()
             elif self.core.intrinsics != intrinsics:
                 self._warn("camera_info", "changed; keeping the first one")
 
@@ -312,11 +316,11 @@ class TeachNode:
             if not self.core.ready:
                 self._warn("waiting for", ", ".join(self.core.waiting_for()))
                 return
-            self._publish_state()
+            self.publish_state()
         stamp = msg.header.stamp if not msg.header.stamp.is_zero() else arrival
         pose = self._pose_at(stamp)
         result = self.core.on_frame(stamp.to_sec(), image, pose)
-        self._publish_frame_result(result)
+        self.core.deliver(result, self)
         if self._web is not None:
             self._web.frame(stamp.to_sec(), pose, image)
 
@@ -411,7 +415,7 @@ class TeachNode:
                 return
             command = self.core.stop_for_stale()
             if command is not None:
-                self._send(command)
+                self.send(command)
                 self._warn("stopping the robot", f"{why} (stale_timeout {p.stale_timeout} s)")
 
     def _check_clock(self, ros_now_s: float, steady: float) -> None:
@@ -425,7 +429,7 @@ class TeachNode:
                 self._rospy.loginfo("/clock is running again")
             self._clock_problem = problem
             with self._lock:
-                self._publish_state()
+                self.publish_state()
         self._clock_problem = problem
 
     def _on_shutdown(self) -> None:
@@ -436,7 +440,7 @@ class TeachNode:
         if command is not None:
             # The publisher may already be closed this late; there is nothing else to try then.
             with contextlib.suppress(Exception):
-                self._send(command)
+                self.send(command)
                 # The publisher's thread sends it; closing the connections now could drop it.
                 time.sleep(_SHUTDOWN_FLUSH_S)
 
@@ -469,65 +473,21 @@ class TeachNode:
     def _apply(self, call: Any, name: str) -> ServiceResult:
         """Run one command of TeachCore under the lock and publish what it changed."""
         with self._lock:
-            before = self.core.registry.ids() if self.core.registry is not None else []
-            result: ServiceResult = call()
-            after = self.core.registry.ids() if self.core.registry is not None else []
-            if result.command is not None:
-                self._send(result.command)
-            if result.map_changed:
-                self._publish_maps()
-            if result.markers_changed or result.map_changed:
-                self._publish_markers()
-            if result.state_changed:
-                self._publish_state()
-            if result.outcome is not None:
-                self._publish_outcome(result.outcome)
-            removed = [b for b in before if b not in after]
-            if result.success and removed:
-                # ~outcome is latched: left at "done b1" it would still announce a border that
-                # is gone.
-                n = len(after)
-                text = f"removed {', '.join(removed)}: by {name}, {n} border{'s' if n != 1 else ''} left"
-                self._rospy.loginfo("teaching %s", text)
-                self._outcome_pub.publish(self._String(data=text))
-        log = self._rospy.loginfo if result.success else self._rospy.logwarn
-        log("%s: %s", name, result.message)
+            result: ServiceResult = self.core.request(call, name, self)
         return result
 
     # ------------------------------------------------------------- outputs
 
-    def _send(self, command: VelocityCommand) -> None:
+    def send(self, command: VelocityCommand) -> None:
         if self._shutting_down and not command.is_zero:
             return
         self._cmd_pub.publish(fill_twist(self._Twist(), command.v, command.omega))
 
-    def _publish_frame_result(self, result: FrameResult) -> None:
-        rospy = self._rospy
-        if result.command is not None:
-            self._send(result.command)
-        for ev in result.events:
-            (rospy.logdebug if ev.ignored else rospy.loginfo)("event %s: %s", ev.kind.name, ev.detail)
-        if result.outcome is not None:
-            self._publish_outcome(result.outcome)
-        if result.save_error:
-            rospy.logerr("auto_save failed: %s", result.save_error)
-        elif result.saved:
-            rospy.loginfo("saved %s", ", ".join(str(p) for p in result.saved))
-        if result.map_changed:
-            self._publish_maps()
-        if result.markers_changed:
-            self._publish_markers()
-        if result.state_changed:
-            self._publish_state()
+    def log(self, level: LogLevel, message: str) -> None:
+        getattr(self._rospy, ROSPY_LOG[level])(message)
 
-    def _publish_outcome(self, outcome: Outcome) -> None:
-        """``done b3: …``, ``cancelled: …`` or ``failed: …`` on ~outcome, and in the log."""
-        text = outcome.kind.value
-        if outcome.kind is OutcomeKind.DONE and self.core.registry is not None and self.core.registry.borders:
-            text += " " + self.core.registry.borders[-1].id
-        if outcome.reason:
-            text += ": " + outcome.reason
-        (self._rospy.loginfo if outcome.kind is OutcomeKind.DONE else self._rospy.logwarn)("teaching %s", text)
+    def publish_outcome(self, text: str) -> None:
+        """``done b3: …``, ``cancelled: …``, ``failed: …`` or ``removed …`` on ~outcome."""
         self._outcome_pub.publish(self._String(data=text))
 
     def _state_text(self) -> str:
@@ -535,10 +495,10 @@ class TeachNode:
         stands still."""
         return self.core.state_text() + (" (no /clock)" if self._clock_problem else "")
 
-    def _publish_state(self) -> None:
+    def publish_state(self) -> None:
         self._state_pub.publish(self._String(data=self._state_text()))
 
-    def _publish_maps(self) -> None:
+    def publish_maps(self) -> None:
         stamp = self._rospy.get_rostime()
         frame = self.params.map_frame
         if self.core.posterior is not None:
@@ -547,7 +507,7 @@ class TeachNode:
         if mask is not None:
             self._mask_pub.publish(fill_grid_msg(self._GridMsg(), mask, frame, stamp))
         self._publish_speed_mask(stamp)
-        self._publish_markers()
+        self.publish_markers()
 
     def _publish_speed_mask(self, stamp: Any) -> None:
         """``~speed_mask`` and ``~speed_filter_info`` (see ``SpeedMaskOutput``). The info goes up
@@ -570,7 +530,7 @@ class TeachNode:
             self._rospy.set_param(SPEED_FILTER_INFO_PARAM, info.params())
         self._speed_pub.publish(fill_grid_msg(self._GridMsg(), grid, self.params.map_frame, stamp))
 
-    def _publish_markers(self) -> None:
+    def publish_markers(self) -> None:
         self._markers_pub.publish(
             marker_array(self.core.marker_specs(), self.params.map_frame, self._rospy.get_rostime())
         )

@@ -44,7 +44,7 @@ import traceback
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from ..app.params import FrameResult, ServiceResult, TeachCore
+from ..app.params import ServiceResult, TeachCore
 from ..app.rosmsg import (
     FilterInfo,
     MessageError,
@@ -58,13 +58,14 @@ from ..app.rosmsg import (
     keepout_filter_info,
     speed_filter_info,
 )
+from ..app.service import LogLevel
 from ..errors import ConfigError, VirtualBordersError
 from ..teaching.controller import VelocityCommand
-from ..teaching.events import Outcome, OutcomeKind
 from .env import import_rclpy
 from .messages import fill_grid_msg2, is_zero, seconds
 from .params import NODE_NAME, Ros2Params, declare_and_read
 from .pose import AmclOdomPose, PoseSource, subscribe_amcl_odom
+from .rclog import log_at
 
 # Warnings about bad or stale inputs repeat at most this often (s).
 _WARN_PERIOD_S = 5.0
@@ -150,7 +151,7 @@ class TeachNode2:
         self._markers_pub = node.create_publisher(MarkerArray, "~/markers", latched_qos())
         self._remove_pub = node.create_publisher(String, "~/remove_result", 10)
         self._done_pub = node.create_publisher(Header, "~/frame_done", 10)
-        self._publish_state()
+        self.publish_state()
 
         if pose_source is None:
             amcl = AmclOdomPose()
@@ -165,7 +166,7 @@ class TeachNode2:
             grid = load_map(p.prior_map_yaml)
             with self._lock:
                 self.core.set_prior(grid, p.prior_map_yaml)
-                self._publish_maps()
+                self.publish_maps()
             self._log.info(f"prior map from {p.prior_map_yaml} ({grid.width} x {grid.height} cells)")
         else:
             self._map_sub = node.create_subscription(GridMsg, "map", self._on_map, latched_qos())
@@ -174,9 +175,9 @@ class TeachNode2:
         self._image_sub = node.create_subscription(Image, "camera/image_raw", self._on_image, sensor_qos(1))
         self._remove_sub = node.create_subscription(String, "~/remove", self._on_remove, 10)
         self._services = [
-            node.create_service(Trigger, "~/cancel", self._service(lambda: self.core.cancel())),
-            node.create_service(Trigger, "~/undo", self._service(lambda: self.core.undo())),
-            node.create_service(Trigger, "~/save", self._service(self._save)),
+            node.create_service(Trigger, "~/cancel", self._service(lambda: self.core.cancel(), "~/cancel")),
+            node.create_service(Trigger, "~/undo", self._service(lambda: self.core.undo(), "~/undo")),
+            node.create_service(Trigger, "~/save", self._service(self._save, "~/save")),
         ]
         # The steady clock: the watchdog must fire when /clock stops too.
         self._period = 1.0 / p.rate
@@ -207,8 +208,8 @@ class TeachNode2:
             except VirtualBordersError as exc:
                 self._log.error(f"cannot use the prior map: {exc}")
                 return
-            self._publish_maps()
-            self._publish_state()
+            self.publish_maps()
+            self.publish_state()
         self._log.info(f"prior map from topic ({grid.width} x {grid.height} cells, {grid.resolution:.3f} m)")
 
     def _on_camera_info(self, msg: Any) -> None:
@@ -221,7 +222,7 @@ class TeachNode2:
             if self.core.set_intrinsics(intrinsics):
                 self._log.info(f"camera intrinsics: {intrinsics.width} x {intrinsics.height}, "
                                f"fx {intrinsics.fx:.1f} fy {intrinsics.fy:.1f}; later camera_info is not read")
-                self._publish_state()
+                self.publish_state()
                 # Later ones would be ignored anyway; at the camera rate they would cost the
                 # executor a turn each (rclpy handles one message per turn).
                 if self._info_sub is not None:
@@ -260,10 +261,10 @@ class TeachNode2:
         if pose is None:
             self._warn(f"no pose: {why}")
         result = self.core.on_frame(t, image, pose)
-        self._publish_frame_result(result)
+        self.core.deliver(result, self)
 
     def _on_remove(self, msg: Any) -> None:
-        result = self._apply(lambda: self.core.remove(str(msg.data)))
+        result = self._apply(lambda: self.core.remove(str(msg.data)), "~/remove")
         self._remove_pub.publish(self._String(data=("ok: " if result.success else "refused: ") + result.message))
 
     def _on_watchdog(self) -> None:
@@ -283,7 +284,7 @@ class TeachNode2:
                 return
             command = self.core.stop_for_stale()
             if command is not None:
-                self._send(command)
+                self.send(command)
                 self._warn(f"stopping the robot: {why} within {p.stale_timeout} s")
 
     def shutdown(self) -> None:
@@ -291,7 +292,7 @@ class TeachNode2:
         with self._lock:
             command = self.core.shutdown_command()
             if command is not None:
-                self._send(command)
+                self.send(command)
                 # Reliable delivery is asynchronous: wait (bounded) until every subscriber has
                 # the zero before the middleware goes away with it.
                 from rclpy.duration import Duration
@@ -308,29 +309,14 @@ class TeachNode2:
             return ServiceResult(False, str(exc))
         return ServiceResult(True, "wrote " + ", ".join(str(w) for w in written))
 
-    def _apply(self, call: Callable[[], ServiceResult]) -> ServiceResult:
+    def _apply(self, call: Callable[[], ServiceResult], name: str) -> ServiceResult:
         with self._lock:
-            result = call()
-            if result.command is not None:
-                self._send(result.command)
-            if result.map_changed:
-                self._publish_maps()
-            elif result.markers_changed:
-                self._publish_markers()
-            if result.state_changed:
-                self._publish_state()
-            if result.outcome is not None:
-                self._publish_outcome(result.outcome)
-        # rclpy refuses one call site logging at two severities: one line per severity.
-        if result.success:
-            self._log.info(f"request: {result.message}")
-        else:
-            self._log.warning(f"request: {result.message}")
+            result: ServiceResult = self.core.request(call, name, self)
         return result
 
-    def _service(self, call: Callable[[], ServiceResult]) -> Callable[[Any, Any], Any]:
+    def _service(self, call: Callable[[], ServiceResult], name: str) -> Callable[[Any, Any], Any]:
         def answer(_request: Any, response: Any) -> Any:
-            result = self._apply(call)
+            result = self._apply(call, name)
             response.success, response.message = result.success, result.message
             return response
 
@@ -338,7 +324,7 @@ class TeachNode2:
 
     # ------------------------------------------------------------- outputs
 
-    def _send(self, command: VelocityCommand) -> None:
+    def send(self, command: VelocityCommand) -> None:
         if self.params.cmd_vel_stamped:
             msg = self._TwistStamped()
             msg.header.stamp = self.node.get_clock().now().to_msg()
@@ -348,39 +334,16 @@ class TeachNode2:
             msg = fill_twist(self._Twist(), command.v, command.omega)
         self._cmd_pub.publish(msg)
 
-    def _publish_frame_result(self, result: FrameResult) -> None:
-        if result.command is not None:
-            self._send(result.command)
-        for ev in result.events:
-            if ev.ignored:
-                self._log.debug(f"event {ev.kind.name}: {ev.detail}")
-            else:
-                self._log.info(f"event {ev.kind.name}: {ev.detail}")
-        if result.outcome is not None:
-            self._publish_outcome(result.outcome)
-        if result.save_error:
-            self._log.error(f"auto_save failed: {result.save_error}")
-        elif result.saved:
-            self._log.info("saved " + ", ".join(str(p) for p in result.saved))
-        if result.map_changed:
-            self._publish_maps()
-        elif result.markers_changed:
-            self._publish_markers()
-        if result.state_changed:
-            self._publish_state()
+    def log(self, level: LogLevel, message: str) -> None:
+        log_at(self._log, level, message)
 
-    def _publish_outcome(self, outcome: Outcome) -> None:
-        text = self.core.outcome_text(outcome)
-        if outcome.kind is OutcomeKind.DONE:
-            self._log.info(f"teaching {text}")
-        else:
-            self._log.warning(f"teaching {text}")
+    def publish_outcome(self, text: str) -> None:
         self._outcome_pub.publish(self._String(data=text))
 
-    def _publish_state(self) -> None:
+    def publish_state(self) -> None:
         self._state_pub.publish(self._String(data=self.core.state_text()))
 
-    def _publish_maps(self) -> None:
+    def publish_maps(self) -> None:
         """The mask first: Nav2 acts on it, the posterior is for people and planners."""
         stamp = self.node.get_clock().now().to_msg()
         frame = self.params.teach.map_frame
@@ -390,7 +353,7 @@ class TeachNode2:
         self._publish_speed_mask(stamp)
         if self.core.posterior is not None:
             self._map_pub.publish(fill_grid_msg2(self._GridMsg(), self.core.posterior, frame, stamp))
-        self._publish_markers()
+        self.publish_markers()
 
     def _publish_speed_mask(self, stamp: Any) -> None:
         """``~/speed_mask`` and its filter info (see ``SpeedMaskOutput``). The info goes out only
@@ -417,7 +380,7 @@ class TeachNode2:
             self._speed_params_pub.publish(self._String(data=info.params_yaml()))
         self._speed_pub.publish(fill_grid_msg2(self._GridMsg(), grid, frame, stamp))
 
-    def _publish_markers(self) -> None:
+    def publish_markers(self) -> None:
         stamp = self.node.get_clock().now().to_msg()
         msg = fill_marker_array(self._MarkerArray(), self._Marker, self._Point, self.core.marker_specs(),
                                 self.params.teach.map_frame, stamp)

@@ -25,19 +25,20 @@ from collections.abc import Sequence
 from typing import Any
 
 from ..app.rosmsg import Encoding, fill_pose, velocity_from_twist
+from ..app.service import LogLevel
 from ..app.simbridge import (
     CAMERA_FRAME,
     LOG_THROTTLE_S,
     SIM_NODE_NAME,
     STAMP_OFFSET_S,
     BridgeCore,
-    LogLevel,
     SimBridgeOptions,
     summary,
 )
 from ..sim.stepper import CameraFrame, SteppedSimulation
 from .messages import fill_camera_info2, fill_grid_msg2, fill_image_msg2, seconds, time_msg
 from .node import init_rclpy, latched_qos
+from .rclog import log_at
 
 # In lock-step, a frame without an answer after this long (wall s) is sent again.
 RESEND_S = 0.25
@@ -102,11 +103,7 @@ class SimBridge2(BridgeCore):
         self._map_from_odom = None  # amcl_pose again at the new trial's first tick
 
     def _log(self, level: LogLevel, message: str, throttled: bool = False) -> None:
-        log = getattr(self._logger, {"info": "info", "warn": "warning", "error": "error"}[level])
-        if throttled:
-            log(message, throttle_duration_sec=LOG_THROTTLE_S)
-        else:
-            log(message)
+        log_at(self._logger, level, message, LOG_THROTTLE_S if throttled else None)
 
     def _send(self, frame: CameraFrame) -> None:
         stamp = self._stamp(frame.t)
