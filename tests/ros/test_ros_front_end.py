@@ -85,3 +85,18 @@ def test_a_refused_request_is_a_warning_and_announces_nothing() -> None:
     assert not result.success
     assert front.outcomes() == [] and ("maps", "") not in front.calls
     assert front.calls[-1] == ("warn", f"~/remove: {result.message}")
+
+
+def test_a_border_removed_on_the_web_page_is_announced_on_the_outcome_too() -> None:
+    """The ROS 1 node's web page edits the same service; after each edit the node republishes.
+    Before, only the maps went out and ``~outcome`` stayed ``done b1`` for a border that is gone."""
+    core, teacher = ready_core()
+    teach_square(core, teacher, 0.0)
+    teach_square(core, teacher, 100.0)
+    assert core.remove("b1").success  # what the page's remove button does, under the node's lock
+    front = RecordingFront()
+    core.edited("the web page", front)
+    assert front.calls[0] == ("maps", "")
+    assert front.outcomes() == ["removed b1: by the web page, 1 border left"]
+    core.edited("the web page", front)  # announced once
+    assert front.outcomes() == ["removed b1: by the web page, 1 border left"]

@@ -175,6 +175,9 @@ class TeachingService:
         self._state_sent: TeachingState | None = None
         self._markers_t: float | None = None
         self._subscribers: list[Subscriber] = []
+        # Borders removed (undone, removed, gone in another writer's save) that no front end
+        # has announced yet (``announce_removals``).
+        self._gone: list[str] = []
         self.last_outcome: Outcome | None = None
         self.last_events: tuple[Event, ...] = ()
 
@@ -427,10 +430,12 @@ class TeachingService:
         assert session is not None and ws is not None
         if session.state in ACTIVE:
             return ServiceResult(False, f"a teaching is under way (state {session.state.value}): cancel it first")
+        before = [b.id for b in ws.borders]
         try:
             msg = what(ws)
         except VirtualBordersError as exc:
             return ServiceResult(False, str(exc))
+        self._note_gone(before)
         session.reset(ws.posterior)
         self._handled = None
         n = len(ws.borders)
@@ -481,8 +486,10 @@ class TeachingService:
     def refresh(self) -> bool:
         """Pick up edits another writer saved (the CLI, the web page); True when there were some."""
         ws = self.workspace
+        before = [b.id for b in self.borders]
         if ws is None or not ws.refresh():
             return False
+        self._note_gone(before)
         if self.session is not None and self.session.state not in ACTIVE:
             self.session.reset(ws.posterior)
         self._notify("borders", borders=self.border_rows(), reason="reloaded")
@@ -546,26 +553,36 @@ class TeachingService:
 
     def request(self, call: Callable[[], ServiceResult], by: str, front: FrontEnd) -> ServiceResult:
         """Run one request (cancel, undo, remove, save; ``by`` names how it was asked, e.g.
-        ``~undo``) and hand its result to ``front``.
-
-        A border removed by it is announced on the outcome topic as well: that topic is latched,
-        and left at ``done b1`` it would go on announcing a border that is gone."""
-        before = [b.id for b in self.borders]
+        ``~undo``) and hand its result to ``front`` (see ``announce_removals``)."""
         result = call()
-        after = [b.id for b in self.borders]
         if result.command is not None:
             front.send(result.command)
         _republish(front, result.map_changed, result.markers_changed, result.state_changed)
         if result.outcome is not None:
             self.announce(result.outcome, front)
-        removed = [b for b in before if b not in after]
-        if result.success and removed:
-            n = len(after)
+        if result.success:
+            self.announce_removals(by, front)
+        front.log("info" if result.success else "warn", f"{by}: {result.message}")
+        return result
+
+    def _note_gone(self, before: list[str]) -> None:
+        now = {b.id for b in self.borders}
+        self._gone += [b for b in before if b not in now and b not in self._gone]
+
+    def edited(self, by: str, front: FrontEnd) -> None:
+        """After an edit made elsewhere (the web page, ``by``): republish, announce removals."""
+        front.publish_maps()
+        self.announce_removals(by, front)
+
+    def announce_removals(self, by: str, front: FrontEnd) -> None:
+        """Borders removed since ``front`` last heard, on the outcome topic: that topic is
+        latched, and left at ``done b1`` it would go on announcing a border that is gone."""
+        removed, self._gone = self._gone, []
+        if removed:
+            n = len(self.borders)
             text = f"removed {', '.join(removed)}: by {by}, {n} border{'s' if n != 1 else ''} left"
             front.log("info", f"teaching {text}")
             front.publish_outcome(text)
-        front.log("info" if result.success else "warn", f"{by}: {result.message}")
-        return result
 
     def border_rows(self) -> list[dict[str, Any]]:
         from ..io.registry import borders_summary

@@ -249,7 +249,9 @@ class TeachNode:
         if params.web_port:  # the live web page, on the same service and lock (its starter comes from the CLI)
             if web is None:
                 raise ConfigError("parameter ~web_port: no web page in this process (start the node with vborders)")
-            self._web = web(self.core, self._lock, params.web_port, on_change=self.publish_maps, log=rospy.loginfo)
+            # After each edit on the page: the maps again, and a removal on the latched ~outcome.
+            self._web = web(self.core, self._lock, params.web_port,
+                            on_change=lambda: self.core.edited("the web page", self), log=rospy.loginfo)
 
     # ------------------------------------------------------------- inputs
 
