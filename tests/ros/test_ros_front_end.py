@@ -100,3 +100,18 @@ def test_a_border_removed_on_the_web_page_is_announced_on_the_outcome_too() -> N
     assert front.outcomes() == ["removed b1: by the web page, 1 border left"]
     core.edited("the web page", front)  # announced once
     assert front.outcomes() == ["removed b1: by the web page, 1 border left"]
+
+
+def test_a_border_removed_by_another_writer_is_announced_as_theirs(tmp_path: Path) -> None:
+    """The service picks up another writer's save (the web page polls for it); the removal is
+    announced with the next edit, named for that writer rather than for the page."""
+    from virtual_borders.io.workspace import Workspace
+
+    core, teacher = ready_core(tmp_path, auto_save=True)
+    teach_square(core, teacher, 0.0)
+    teach_square(core, teacher, 100.0)
+    Workspace.open(tmp_path / "out" / "taught.yaml", None).remove("b1")  # the CLI, say
+    assert core.refresh()
+    front = RecordingFront()
+    core.edited("the web page", front)
+    assert front.outcomes() == ["removed b1: by another writer's save, 1 border left"]

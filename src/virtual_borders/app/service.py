@@ -175,9 +175,9 @@ class TeachingService:
         self._state_sent: TeachingState | None = None
         self._markers_t: float | None = None
         self._subscribers: list[Subscriber] = []
-        # Borders removed (undone, removed, gone in another writer's save) that no front end
-        # has announced yet (``announce_removals``).
-        self._gone: list[str] = []
+        # Borders removed that no front end has announced yet (``announce_removals``), each with
+        # who removed it ("": the request being answered).
+        self._gone: list[tuple[str, str]] = []
         self.last_outcome: Outcome | None = None
         self.last_events: tuple[Event, ...] = ()
 
@@ -489,7 +489,7 @@ class TeachingService:
         before = [b.id for b in self.borders]
         if ws is None or not ws.refresh():
             return False
-        self._note_gone(before)
+        self._note_gone(before, "another writer's save")
         if self.session is not None and self.session.state not in ACTIVE:
             self.session.reset(ws.posterior)
         self._notify("borders", borders=self.border_rows(), reason="reloaded")
@@ -565,9 +565,10 @@ class TeachingService:
         front.log("info" if result.success else "warn", f"{by}: {result.message}")
         return result
 
-    def _note_gone(self, before: list[str]) -> None:
+    def _note_gone(self, before: list[str], by: str = "") -> None:
         now = {b.id for b in self.borders}
-        self._gone += [b for b in before if b not in now and b not in self._gone]
+        noted = {b for b, _ in self._gone}
+        self._gone += [(b, by) for b in before if b not in now and b not in noted]
 
     def edited(self, by: str, front: FrontEnd) -> None:
         """After an edit made elsewhere (the web page, ``by``): republish, announce removals."""
@@ -577,10 +578,11 @@ class TeachingService:
     def announce_removals(self, by: str, front: FrontEnd) -> None:
         """Borders removed since ``front`` last heard, on the outcome topic: that topic is
         latched, and left at ``done b1`` it would go on announcing a border that is gone."""
-        removed, self._gone = self._gone, []
-        if removed:
-            n = len(self.borders)
-            text = f"removed {', '.join(removed)}: by {by}, {n} border{'s' if n != 1 else ''} left"
+        gone, self._gone = self._gone, []
+        n = len(self.borders)
+        for who in dict.fromkeys(w or by for _, w in gone):
+            ids = [b for b, w in gone if (w or by) == who]
+            text = f"removed {', '.join(ids)}: by {who}, {n} border{'s' if n != 1 else ''} left"
             front.log("info", f"teaching {text}")
             front.publish_outcome(text)
 
