@@ -520,6 +520,64 @@ def test_target_inside_the_stop_distance_is_turned_to() -> None:
 # ------------------------------------------------------------------ leaving the border
 
 
+def _recorded_like_square(seed: int) -> np.ndarray:
+    """A 1.2 m square as a recording leaves it: a vertex every 3-6 cm, each off the line by up
+    to 2 cm, so the polygon has short zigzag edges and small notches."""
+    rng = np.random.default_rng(seed)
+    pts = []
+    for (ax, ay), (bx, by) in zip([(0, 0), (1.2, 0), (1.2, 1.2), (0, 1.2)], [(1.2, 0), (1.2, 1.2), (0, 1.2), (0, 0)]):
+        n = int(1.2 / 0.045)
+        for f in np.linspace(0.0, 1.0, n, endpoint=False):
+            nx, ny = by - ay, ax - bx  # outward for this anticlockwise square, unnormalised
+            off = rng.uniform(-0.02, 0.02) / 1.2
+            pts.append((ax + f * (bx - ax) + off * nx, ay + f * (by - ay) + off * ny))
+    return np.array(pts)
+
+
+@pytest.mark.parametrize("side", [KeepOffSide.INSIDE, KeepOffSide.OUTSIDE])
+def test_the_way_off_a_recorded_border_always_leads_off_it(side: KeepOffSide) -> None:
+    """BACK_OFF drives along ``_way_out``: a step that way must take the robot further from the
+    kept-off side, wherever it stands near the border. The nearest edge's normal did not in about
+    1 in 20 places (near a vertex its orienting probe landed on or beyond the neighbouring
+    edge), and the robot, sent back the way it came, oscillated until the back-off timed out (a
+    rotated rectangle walked in simulation ended 'could not back off ... within 15 s')."""
+    from virtual_borders.core.border import Border
+    from virtual_borders.teaching.session import _way_out
+
+    def signed(b: Border, q: np.ndarray) -> float:
+        d = float(point_segment_distances(q.reshape(1, 2), b.polygon)[0])
+        kept = point_in_polygon(q, b.polygon) == (b.side is KeepOffSide.INSIDE)
+        return -d if kept else d
+
+    bad = 0
+    for seed in range(4):
+        poly = _recorded_like_square(seed)
+        seed_point = np.array([0.6, 0.6]) if side is KeepOffSide.INSIDE else np.array([2.0, 2.0])
+        border = Border(poly, seed_point)
+        assert border.side is side
+        for x, y in itertools.product(np.linspace(-0.25, 1.45, 69), repeat=2):
+            q = np.array([x, y])
+            here = signed(border, q)
+            if not 0.015 < abs(here) < 0.25:
+                continue
+            a = _way_out(border, x, y)
+            there = signed(border, q + 0.01 * np.array([math.cos(a), math.sin(a)]))
+            if here < 0 or side is KeepOffSide.INSIDE:
+                # On the kept-off side: towards the line. On a free outside: further from it.
+                bad += there <= here
+            else:
+                # A free inside has ridges (a corner's bisector) where no step gains everywhere:
+                # there, at least never towards the nearest point of the border.
+                a0 = border.polygon
+                ab = np.roll(a0, -1, axis=0) - a0
+                f = np.clip(np.einsum("ij,ij->i", q - a0, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+                foot = a0 + f[:, None] * ab
+                near = foot[int(np.argmin(np.hypot(*(foot - q).T)))]
+                moved = q + 0.01 * np.array([math.cos(a), math.sin(a)])
+                bad += float(np.hypot(*(moved - near))) <= float(np.hypot(*(q - near)))
+    assert bad == 0
+
+
 def test_robot_backs_off_the_new_border_before_done() -> None:
     inside = np.array([2.0, 2.0])
     states: list[TeachingState] = []

@@ -55,6 +55,10 @@ if TYPE_CHECKING:
 
 __all__ = ["LogEntry", "StepResult", "TeachingSession", "VelocityCommand"]
 
+# Nearer to the border line than this (m), the way off it is the nearest edge's normal: the
+# direction from the nearest point is undefined on the line.
+_ON_LINE_M = 1e-3
+
 _MODE = {
     TeachingState.IDLE: FollowMode.STOP,
     TeachingState.START: FollowMode.FOLLOW,
@@ -846,8 +850,15 @@ class TeachingSession:
 
 
 def _way_out(border: Border, x: float, y: float) -> float:
-    """The direction (rad) that leads from (x, y) away from the border's kept-off side: the normal
-    of the nearest border edge, pointing to the free side (defined on the border line too)."""
+    """The direction (rad) that leads from (x, y) away from the border's kept-off side: straight
+    away from the nearest border point on the free side, straight at it on the kept-off side (so
+    across the line), and on the line itself the nearest edge's normal towards the free side.
+
+    Off the line this is the direction in which the distance to the border grows fastest, on a
+    recorded border's short zigzag edges too. The nearest edge's normal, oriented by a probe 1 cm
+    along it, was wrong in about 1 in 20 places within 0.25 m of a square (clean or jagged): near
+    a vertex the probe lands on or beyond the neighbouring edge. The robot was sent back the way
+    it came and oscillated there until the back-off timed out."""
     a = np.asarray(border.polygon, dtype=np.float64)
     b = np.roll(a, -1, axis=0)
     ab = b - a
@@ -855,11 +866,17 @@ def _way_out(border: Border, x: float, y: float) -> float:
     den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-18)
     f = np.clip(np.einsum("ij,ij->i", p - a, ab) / den, 0.0, 1.0)
     near = a + f[:, None] * ab
-    k = int(np.argmin(np.hypot(*(near - p).T)))
+    dist = np.hypot(*(near - p).T)
+    k = int(np.argmin(dist))
+    free_inside = border.side is not KeepOffSide.INSIDE
+    if float(dist[k]) > _ON_LINE_M:
+        away = (p - near[k]) / float(dist[k])
+        if point_in_polygon(p, border.polygon) != free_inside:
+            away = -away
+        return math.atan2(float(away[1]), float(away[0]))
     edge = ab[k] / math.sqrt(float(den[k]))
     normal = np.array([-edge[1], edge[0]])
     probe = near[k] + 0.01 * normal
-    kept_off = point_in_polygon(probe, border.polygon) == (border.side is KeepOffSide.INSIDE)
-    if kept_off:
+    if point_in_polygon(probe, border.polygon) != free_inside:
         normal = -normal
     return math.atan2(float(normal[1]), float(normal[0]))
