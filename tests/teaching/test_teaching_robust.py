@@ -560,7 +560,8 @@ def test_the_way_off_a_recorded_border_always_leads_off_it(side: KeepOffSide) ->
             here = signed(border, q)
             if not 0.015 < abs(here) < 0.25:
                 continue
-            a = _way_out(border, x, y)
+            clearance, a = _way_out(border, x, y)
+            bad += abs(clearance - here) > 1e-9  # the same clearance the back-off stops by
             there = signed(border, q + 0.01 * np.array([math.cos(a), math.sin(a)]))
             if here < 0 or side is KeepOffSide.INSIDE:
                 # On the kept-off side: towards the line. On a free outside: further from it.

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.geometry import FloatArray, as_points, point_segment_distances, simplify
+from ..core.geometry import FloatArray, as_points, perimeter, point_segment_distances, simplify
 from ..core.grid import OccupancyGrid
 from ..core.kinds.common import DEFAULT_EXTEND_M
 from ..core.kinds.split import Split, make_split
@@ -101,8 +101,7 @@ def is_open_curve(path: ArrayLike, rules: LineRules | None = None) -> bool:
         return True
     if gap < r.short_open_m:
         return False
-    length = float(np.sum(np.hypot(*np.diff(simplify(p, r.simplify_m, closed=False), axis=0).T)))
-    return gap >= r.straight_fraction * length
+    return gap >= r.straight_fraction * perimeter(simplify(p, r.simplify_m, closed=False), closed=False)
 
 
 def line_from_path(path: ArrayLike, tolerance_m: float, what: str = "recorded path") -> FloatArray:

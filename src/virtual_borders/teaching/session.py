@@ -34,7 +34,7 @@ import numpy as np
 from ..core.border import Border, KeepOffSide
 from ..core.camera import CameraMount
 from ..core.fusion import apply_border, virtual_mask
-from ..core.geometry import FloatArray, Pose2D, point_in_polygon, point_segment_distances, wrap_angle
+from ..core.geometry import FloatArray, Pose2D, perimeter, point_in_polygon, point_segment_distances, wrap_angle
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..errors import BorderError, TeachingError
@@ -585,8 +585,7 @@ class TeachingSession:
         # A short line (a doorway) may leave almost no trail: the cube was already held at the far
         # jamb, ahead of the robot, and the trail is cut where the robot stopped short of it. Then
         # the robot's own path tells, while the trail is too short to have gone round any area.
-        length = float(np.sum(np.hypot(*np.diff(path, axis=0).T))) if len(path) > 1 else 0.0
-        return length < rules.open_distance_m and (
+        return perimeter(path, closed=False) < rules.open_distance_m and (
             is_open_curve(self._recorder.path, rules) or self._two_point_line() is not None
         )
 
@@ -681,13 +680,6 @@ class TeachingSession:
             )
         return None
 
-    def _free_side_clearance(self, border: Border, x: float, y: float) -> float:
-        """Distance (m) from (x, y) to the border, negative on the side kept off."""
-        p = np.array([[x, y]])
-        d = float(point_segment_distances(p, border.polygon)[0])
-        kept_off = point_in_polygon(p[0], border.polygon) == (border.side is KeepOffSide.INSIDE)
-        return -d if kept_off else d
-
     def _back_off(self, t: float, pose: Pose2D | None) -> VelocityCommand:
         """Leave the new border towards its free side until the disc is clear by the margin, then
         merge it (DONE). Gives up, still DONE but saying why, on an obstacle or the timeout."""
@@ -700,9 +692,9 @@ class TeachingSession:
             if t - self._back_off_since > cfg.back_off_timeout_s:
                 self._merge(t, border, "the robot could not back off the border: no localization")
             return STOP
+        heading: float | None
         if isinstance(border, Border):
-            here = self._free_side_clearance(border, pose.x, pose.y)
-            heading: float | None = _way_out(border, pose.x, pose.y)
+            here, heading = _way_out(border, pose.x, pose.y)
         else:
             assert self._field is not None
             here = self._field.clearance(pose.x, pose.y)
@@ -849,10 +841,11 @@ class TeachingSession:
             return str(exc)
 
 
-def _way_out(border: Border, x: float, y: float) -> float:
-    """The direction (rad) that leads from (x, y) away from the border's kept-off side: straight
-    away from the nearest border point on the free side, straight at it on the kept-off side (so
-    across the line), and on the line itself the nearest edge's normal towards the free side.
+def _way_out(border: Border, x: float, y: float) -> tuple[float, float]:
+    """How far (m) (x, y) is from the border, negative on the side kept off, and the direction
+    (rad) that leads away from the kept-off side: straight away from the nearest border point on
+    the free side, straight at it on the kept-off side (so across the line), and on the line
+    itself the nearest edge's normal towards the free side.
 
     Off the line this is the direction in which the distance to the border grows fastest, on a
     recorded border's short zigzag edges too. The nearest edge's normal, oriented by a probe 1 cm
@@ -868,15 +861,18 @@ def _way_out(border: Border, x: float, y: float) -> float:
     near = a + f[:, None] * ab
     dist = np.hypot(*(near - p).T)
     k = int(np.argmin(dist))
+    d = float(dist[k])
     free_inside = border.side is not KeepOffSide.INSIDE
-    if float(dist[k]) > _ON_LINE_M:
-        away = (p - near[k]) / float(dist[k])
-        if point_in_polygon(p, border.polygon) != free_inside:
+    kept_off = point_in_polygon(p, border.polygon) != free_inside
+    clearance = -d if kept_off else d
+    if d > _ON_LINE_M:
+        away = (p - near[k]) / d
+        if kept_off:
             away = -away
-        return math.atan2(float(away[1]), float(away[0]))
+        return clearance, math.atan2(float(away[1]), float(away[0]))
     edge = ab[k] / math.sqrt(float(den[k]))
     normal = np.array([-edge[1], edge[0]])
     probe = near[k] + 0.01 * normal
     if point_in_polygon(probe, border.polygon) != free_inside:
         normal = -normal
-    return math.atan2(float(normal[1]), float(normal[0]))
+    return clearance, math.atan2(float(normal[1]), float(normal[0]))
