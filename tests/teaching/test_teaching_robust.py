@@ -352,6 +352,24 @@ def test_a_follower_standing_off_the_trail_that_turned_after_the_cube_is_not_a_l
     assert float(np.max(led[:, 0])) < 2.05
 
 
+def test_a_robot_turning_after_the_cube_as_the_recording_ends_is_not_a_led_corner() -> None:
+    """A turn made standing, off the trail, with the cube going round the robot: as led, except
+    that the recording ends with it, so the cube never leads the robot on along a next edge (the
+    person showed red past the start of a walked triangle, the robot still short of the corner).
+    Before, it read as led and the border was cut through the robot's spot."""
+    pivot = (1.85, 0.15)
+    trail, tt, track = _led_round(pivot, 72.0)
+    cfg = FusionConfig(blend_m=0.0, end_snap_m=0.01)  # the swing rule alone, no tail cut
+    led = fuse_border_path(trail, tt, track, cfg)
+    assert float(np.min(np.hypot(led[:, 0] - pivot[0], led[:, 1] - pivot[1]))) < 1e-9
+    n = 51 + 20  # edge1 and the arc: the recording ends as the arc does
+    ended = fuse_border_path(trail[:n], tt[:n], track[track[:, 0] <= tt[n - 1]], cfg)
+    assert float(np.min(np.hypot(ended[:, 0] - pivot[0], ended[:, 1] - pivot[1]))) > 0.1
+    assert np.allclose(ended, trail[:n])
+    with pytest.raises(ConfigError, match="min_lead_on_m"):
+        FusionConfig(min_lead_on_m=0.0)
+
+
 def test_the_fused_path_averages_the_trail_with_the_robot_path_where_they_run_together() -> None:
     """A trail wandering 3 cm either side of the line y = 0, the robot's path on the line: the
     fused path is nearer the line. Where the robot cut a corner 0.2 m inside, the trail's corner

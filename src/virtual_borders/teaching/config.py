@@ -115,7 +115,9 @@ class FusionConfig:
     within ``max_reach_m`` of it, on an arc (the 90th percentile of its distance from the robot
     at most ``max_arc_ratio`` times the 10th), and its bearing turned by at least
     ``min_sweep_fraction`` of the robot's turn, and it came back towards the pivot by at most
-    ``max_retreat_m`` before the turn (one who overshot the corner and came back). The cut-off
+    ``max_retreat_m`` before the turn (one who overshot the corner and came back), and after it
+    drew at least ``min_lead_on_m`` farther from the pivot within ``search_m`` of trail (led on
+    along the next edge). The cut-off
     trail begins at the trail point
     nearest the pivot up to ``search_m`` back along the trail. The path ends at the robot's final
     position when the trail passed within ``end_snap_m`` of it in its last ``search_m``.
@@ -147,6 +149,12 @@ class FusionConfig:
     # development set and the evaluation's seeds). One who overshot the corner and came back
     # brings it back towards the robot (0.08-0.22 m where such a turn passed the other rules).
     max_retreat_m: float = 0.1
+    # A person who led the robot round a corner leads it on along the next edge, so the cube
+    # draws away from the pivot: in 929 guided corners of the three seed sets the trail went on
+    # at least 0.66 m after the turn. A robot turning after a person who ends the recording
+    # (walked on past the start of a triangle, round the end of a thin strip) has no next edge:
+    # there the trail went on 0-0.07 m.
+    min_lead_on_m: float = 0.15
     # Where the robot's path runs within ``blend_full_m`` of the fused path the two are averaged,
     # tapering to nothing at ``blend_m`` (0: off): two observations of one line, each with the
     # localization error of its own moment. Chosen on a development set (the evaluation's trials

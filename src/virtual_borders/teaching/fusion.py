@@ -26,7 +26,8 @@ point nearest the pivot before the turn (within ``search_m`` back along the trai
 pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
 past the corner and the arc round the robot, the lobe, fall into the cut. A person who overshot
 a corner and came back to it, bringing the cube back towards the robot before it turned
-(``max_retreat_m``), did not lead it there. The path's tail, where
+(``max_retreat_m``), did not lead it there; nor did one after whose turn the cube was not led on
+along a next edge (``min_lead_on_m``: the recording ended there). The path's tail, where
 the cube was still ahead of the robot when the recording ended, is cut where the path passes
 nearest to the robot's final position.
 
@@ -121,6 +122,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         )
         robot_turn = float(abs(th[hi] - th[lo]))
         retreat = _retreat(trail, first, pivot, config.search_m)
+        lead_on = _lead_on(trail, last, pivot, config.search_m)
         # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
         ds = np.diff(s[lo : hi + 1])
         dth = np.abs(np.diff(th[lo : hi + 1]))
@@ -130,6 +132,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             in_place >= config.min_in_place_fraction
             and arc_ratio <= config.max_arc_ratio
             and retreat <= config.max_retreat_m
+            and lead_on >= config.min_lead_on_m
         ) and (
             near <= config.on_trail_m
             or (near <= config.far_on_trail_m and in_place >= config.far_in_place_fraction)
@@ -203,6 +206,21 @@ def _retreat(trail: FloatArray, first: int, pivot: FloatArray, search_m: float) 
     dist = np.hypot(*(trail[lo : first + 1] - pivot).T)
     passed = int(np.argmin(dist))
     return float(np.max(dist[passed:]) - dist[-1])
+
+
+def _lead_on(trail: FloatArray, last: int, pivot: FloatArray, search_m: float) -> float:
+    """How much farther (m) from ``pivot`` the cube went after the turn (trail index ``last``),
+    within ``search_m`` along the trail.
+
+    Round a led corner the person leads the robot on along the next edge: the cube draws away
+    from the pivot. A robot that turned after a person who then ended the recording (red shown
+    past the start, with the robot still across a thin strip or short of a walked corner) has no
+    next edge, and the trail stops there."""
+    seg = np.hypot(*np.diff(trail[last:], axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    hi = int(np.searchsorted(s, search_m, side="right"))
+    dist = np.hypot(*(trail[last : last + hi] - pivot).T)
+    return float(np.max(dist) - dist[0])
 
 
 def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: FusionConfig) -> FloatArray:
