@@ -200,6 +200,28 @@ def test_walk_teacher_keeps_the_cube_off_obstacles() -> None:
         assert any(deep_inside(c.x, c.y) for c in cubes) is expect_inside
 
 
+@pytest.mark.parametrize("style", list(TeacherStyle))
+def test_the_side_is_shown_on_free_floor(style: TeacherStyle) -> None:
+    """Red shown past the border's start, the keep-off point behind the robot: the person
+    carries the cube round towards it, held in the robot's view. Where that view ends in a desk
+    the cube stays on the floor in front of it. Before, a guide carried it into the desk, which
+    hid it from the robot for good (and a stale sighting became the keep-off point)."""
+    def free_at(p: np.ndarray) -> bool:
+        return not (p[0] <= 2.4 and p[1] >= 2.5)  # a desk up and to the left of the robot
+
+    teacher = make_teacher(TeacherConfig(style=style), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                           np.random.default_rng(3), free_at=free_at)
+    robot = Pose2D(2.0, 2.0, math.radians(120.0))  # on the start corner, facing the hold
+    teacher.update(0.0, robot)
+    teacher._set_phase(0.0, TeacherPhase.FINISH)
+    teacher._keep_off_point = np.array([2.6, 1.5])  # inside the square, behind the robot
+    teacher._pos = np.array([1.8, 2.4])
+    for k in range(1, 150):  # 10 s, the robot standing (it does not see the cube)
+        shown = teacher.update(k / 15, robot)
+        assert shown.cube is not None
+        assert free_at(np.array([shown.cube.x, shown.cube.y]) + np.array([0.0, 0.5 * CUBE.size_m]))
+
+
 def test_first_placement_is_on_free_floor() -> None:
     # The robot faces a wall 0.5 m ahead: the cube is not put inside it.
     def free_at(p: np.ndarray) -> bool:

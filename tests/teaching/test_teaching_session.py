@@ -107,6 +107,56 @@ def test_keep_off_without_sighting_fails_and_leaves_map() -> None:
     assert s.border is None and s.posterior is None
 
 
+def test_a_cube_lost_from_view_while_showing_the_side_is_no_keep_off_point() -> None:
+    """Red is first seen outside the square (held past its start), then carried out of view to
+    the side to keep off. The robot, with nothing to follow, stands still. Before, after the
+    still time the stale sighting outside became the keep-off point: DONE, with the whole room
+    but the square kept off. Now the teaching waits for the cube, and fails once it has been
+    out of view as long as the still time, map unchanged."""
+    iface = ScriptedInterface()
+    s = _recorded_session(iface, TeachingConfig(max_turn_rate_rad_s=100.0, back_off=False))
+    pose = Pose2D(1.0, 1.0, math.pi)
+    iface.push(Event(EventKind.FINISH, 16.0))
+    iface.set_target(target_for(pose, np.array([0.4, 1.0])))  # outside the square, on the way
+    t = 16.0
+    for _ in range(5):
+        s.step(t, pose, None)
+        t += 0.1
+    iface.set_target(None)
+    while t < 40.0 and s.outcome is None:
+        s.step(t, pose, None)
+        t += 0.1
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.FAILED, s.outcome
+    assert "out of the robot's view" in s.outcome.reason and "where the robot sees it" in s.outcome.reason
+    assert s.outcome.t - 16.4 >= 10.0
+    assert s.border is None and s.posterior is None
+
+
+def test_a_cube_briefly_hidden_when_the_still_time_ends_is_waited_for() -> None:
+    """The cube put down inside the square, hidden for a moment just as the still time ends
+    (a leg): the decision waits for the next sighting, and the side comes from it."""
+    iface = ScriptedInterface()
+    s = _recorded_session(iface, TeachingConfig(done_after_still_s=3.0, max_turn_rate_rad_s=100.0, back_off=False))
+    pose = Pose2D(1.0, 1.0, math.pi / 4)
+    inside = np.array([1.6, 1.6])
+    iface.push(Event(EventKind.FINISH, 16.0))
+    iface.set_target(target_for(pose, inside))
+    t = 16.0
+    while t < 18.5:
+        s.step(t, pose, None)
+        t += 0.1
+    iface.set_target(None)
+    while t < 21.0:
+        s.step(t, pose, None)
+        t += 0.1
+    assert s.outcome is None and s.state is TeachingState.KEEP_OFF
+    iface.set_target(target_for(pose, inside))
+    s.step(t, pose, None)
+    assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
+    assert s.border is not None and s.border.side is KeepOffSide.INSIDE
+    assert np.linalg.norm(s.border.seed - inside) < 0.05
+
+
 def test_too_short_recording_fails_at_finish() -> None:
     iface = ScriptedInterface()
     s = TeachingSession(iface, MOUNT, prior=PRIOR)

@@ -244,7 +244,7 @@ class TeachingSession:
         if self.state is TeachingState.KEEP_OFF:
             tr = self._machine.handle(Event(EventKind.TICK, t))
             if tr.action is Action.CHECK_DONE and self._still_long_enough(t, pose, command):
-                self._decide(t)
+                self._end_keep_off(t)
                 if self.state is TeachingState.BACK_OFF:
                     command = self._back_off(t, pose)
         if self.state is TeachingState.IDLE and not command.is_zero:
@@ -508,6 +508,24 @@ class TeachingSession:
         return self._stalled
 
     # ----------------------------------------------------------------- the side and leaving
+
+    def _end_keep_off(self, t: float) -> None:
+        """The robot has stood still long enough: decide on the cube in view. A robot that lost
+        the cube stands still because it has nothing to follow, not because the person shows it
+        where to keep off, and the last sighting may be of the cube on its way there (red shown
+        past the border's start, then carried out of view to the side to keep off). So with the
+        cube out of view the decision waits for it, and fails once it has been gone as long as
+        the still time; never seen at all, ``_decide`` says so."""
+        obs = self._keepoff_obs
+        if obs is None or self._target_visible:
+            self._decide(t)
+        elif t - obs.t >= self.config.done_after_still_s:
+            self._fail(
+                t,
+                f"the cube has been out of the robot's view for {t - obs.t:.0f} s while the side was shown, "
+                "so where it was put down is not known; teach the border again and put the cube down "
+                "where the robot sees it",
+            )
 
     def _decide(self, t: float) -> None:
         """KEEP_OFF has ended: make the border, check that its side is certain, then back off."""

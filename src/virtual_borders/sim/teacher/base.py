@@ -649,10 +649,10 @@ class Teacher:
             desired = self._pos
         showing_side = self.phase in (TeacherPhase.FINISH, TeacherPhase.HOLD)
         target = (self._keep_off_view if showing_side else self.view).clamp(robot, desired)
-        # Red for a line is carried from the hold past the line's end (perhaps in a wall) along
-        # the floor, where the robot keeps seeing it.
-        showing_line_side = not self.path.closed and showing_side
-        if self.holds_on_free_floor or showing_line_side:
+        # Red is carried from the hold past the last corner or the line's end (perhaps in a wall)
+        # along the floor, where the robot keeps seeing it: clamped into the robot's view on the
+        # way to the side to keep off, it would otherwise go into furniture that hides it.
+        if self.holds_on_free_floor or showing_side:
             target = self._on_free_floor(robot, target)
         self._walk_to(target, dt)
         point = self._keep_off_point
