@@ -222,6 +222,25 @@ def test_the_side_is_shown_on_free_floor(style: TeacherStyle) -> None:
         assert free_at(np.array([shown.cube.x, shown.cube.y]) + np.array([0.0, 0.5 * CUBE.size_m]))
 
 
+@pytest.mark.parametrize("robot", [(3.4, 1.8), (3.38, 1.75)])
+def test_in_a_small_area_around_the_robot_the_side_is_shown_deep_inside(robot: tuple[float, float]) -> None:
+    """A 0.8 m square: the follower ends the recording in its middle. The person puts the cube
+    as deep in as the robot's body allows (it backs away as the person comes), not a hand's
+    breadth off its bumper: there, 0.13 m in, the learned border's few centimetres of error left
+    it closer than the side margin and the teaching failed (2 of 9 such trials)."""
+    square = np.array([[3.0, 1.4], [3.8, 1.4], [3.8, 2.2], [3.0, 2.2]])
+    clear = []
+    for seed in range(20):
+        teacher = make_teacher(TeacherConfig(style=TeacherStyle.WALK), square, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                               np.random.default_rng(seed), robot_keep_off_m=0.55)
+        teacher.update(0.0, Pose2D(*robot, 0.0))
+        point = teacher._choose_keep_off_point(np.array(robot))
+        assert point_in_polygon(point, square)
+        assert np.hypot(*(point - robot)) >= 0.18 + 0.5 * CUBE.size_m
+        clear.append(float(point_segment_distances(point.reshape(1, 2), square)[0]))
+    assert min(clear) >= 0.16
+
+
 def test_first_placement_is_on_free_floor() -> None:
     # The robot faces a wall 0.5 m ahead: the cube is not put inside it.
     def free_at(p: np.ndarray) -> bool:

@@ -825,8 +825,10 @@ class Teacher:
             enough = min(cfg.keep_off_offset_m, float(clear.max())) * 0.8
             seen = (clear >= enough) & (gap >= self.view.min_range_m + 0.15)
             if not seen.any():
-                # Off the robot's disc, with a hand's breadth to spare.
-                off_robot = gap >= self._robot_radius_m + 0.5 * self.cube.size_m + 0.1
+                # The robot stands in a small area: the deepest point not under the robot's
+                # body. Carried there, the cube is held in view beyond the range the robot backs
+                # away from (``_keep_off_view``), so the robot makes room as the person comes.
+                off_robot = gap >= self._robot_radius_m + 0.5 * self.cube.size_m + 0.02
                 if off_robot.any():
                     deepest = float(clear[off_robot].max())
                     seen = off_robot & (clear >= 0.8 * deepest)
