@@ -47,10 +47,6 @@ def frozen_point(point: ArrayLike, what: str) -> FloatArray:
     return s
 
 
-def polyline_length(p: FloatArray) -> float:
-    return float(np.sum(np.hypot(*np.diff(p, axis=0).T))) if len(p) > 1 else 0.0
-
-
 def drawn_part(polyline: FloatArray, extension: Extension | None) -> FloatArray:
     """The line as drawn: ``extend_ends`` adds one point at each end it extended by > 0."""
     if extension is None:

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
 from ..border import check_common
-from ..geometry import FloatArray
+from ..geometry import FloatArray, perimeter
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, split_region
 from . import Drawing
@@ -33,7 +33,6 @@ from .common import (
     extension_to_json,
     frozen_point,
     frozen_points,
-    polyline_length,
 )
 
 
@@ -71,7 +70,7 @@ class Split:
 
     @property
     def length(self) -> float:
-        return polyline_length(self.polyline)
+        return perimeter(self.polyline, closed=False)
 
     def region(self, grid: OccupancyGrid) -> NDArray[np.bool_]:
         """The kept-off cells on ``grid`` (BorderError if the line does not split it; the message

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
 from ..border import check_common
-from ..geometry import FloatArray
+from ..geometry import FloatArray, perimeter
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, wall_cells, wall_index_chunks
 from . import Drawing
@@ -28,7 +28,6 @@ from .common import (
     extension_from_json,
     extension_to_json,
     frozen_points,
-    polyline_length,
 )
 
 DEFAULT_WALL_WIDTH_M = 0.1
@@ -73,7 +72,7 @@ class Wall:
 
     @property
     def length(self) -> float:
-        return polyline_length(self.polyline)
+        return perimeter(self.polyline, closed=False)
 
     def replace(self, **changes: Any) -> Wall:
         fields: dict[str, Any] = {
