@@ -1,0 +1,21 @@
+# A border outside the evaluation's shapes (docs/evaluation/shapes), written by hand.
+# A scenario file plus `trials`; start_pose and seed at the top are trial 1's.
+name: strip_wide
+description: a 2.8 m x 0.8 m strip
+map: lab
+keep_off: inside
+border:
+- [1.8, 1.3]
+- [4.6, 1.3]
+- [4.6, 2.1]
+- [1.8, 2.1]
+start_pose: [1.0, 0.6, 0.3]
+seed: 9070
+time_limit_s: 600.0
+trials:
+- start_pose: [1.0, 0.6, 0.3]
+  seed: 9070
+- start_pose: [5.0, 0.8, 2.6]
+  seed: 9071
+- start_pose: [1.2, 2.6, -0.5]
+  seed: 9072
