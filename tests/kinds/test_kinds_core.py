@@ -307,3 +307,21 @@ def test_ros_markers_draw_every_kind() -> None:
     seeds = {s.id for s in specs if s.ns == "border_seeds"}
     assert seeds == {0, 2}  # the polygon's and the split's; walls and zones have none
     assert lines[3].rgba != lines[0].rgba  # a zone is not drawn as a keep-off area
+
+
+def test_every_kind_replaces_its_fields_keeps_its_own_meta_and_is_checked_again() -> None:
+    line = np.array([[0.0, 0.0], [1.0, 0.0]])
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    kinds = [
+        Border(square, np.array([0.5, 0.5]), meta={"note": "a"}),
+        Wall(line, meta={"note": "a"}),
+        Split(line, np.array([0.5, 0.5]), meta={"note": "a"}),
+        Zone(square, SpeedLimit.parse("50%"), meta={"note": "a"}),
+    ]
+    for item in kinds:
+        copy = item.replace(id="b9", label="new")
+        assert type(copy) is type(item) and copy.id == "b9" and copy.label == "new" and item.id == ""
+        copy.meta["note"] = "b"
+        assert item.meta == {"note": "a"}
+        with pytest.raises(BorderError, match="value"):
+            item.replace(value=0)

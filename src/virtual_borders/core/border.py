@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,6 +26,18 @@ from .grid import OCCUPIED, OccupancyGrid
 
 # Areas below this are a recording that never left the spot, not a border (m²).
 MIN_AREA_M2 = 1e-6
+
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+    _Kind = TypeVar("_Kind", bound=DataclassInstance)
+
+
+def replaced(border: _Kind, changes: dict[str, Any]) -> _Kind:
+    """A copy of ``border`` (any kind: a frozen dataclass with ``meta``) with ``changes``, checked
+    again like a new one; the copy's ``meta`` is its own, not shared with the original."""
+    return dataclasses.replace(border, **{"meta": dict(getattr(border, "meta", {})), **changes})
 
 
 def check_common(kind: str, border_id: str, value: Any, enabled: Any, label: Any) -> None:
@@ -120,19 +133,7 @@ class Border:
         return abs(signed_area(self.polygon))
 
     def replace(self, **changes: Any) -> Border:
-        fields: dict[str, Any] = {
-            "polygon": self.polygon,
-            "seed": self.seed,
-            "value": self.value,
-            "id": self.id,
-            "created": self.created,
-            "source": self.source,
-            "meta": dict(self.meta),
-            "enabled": self.enabled,
-            "label": self.label,
-        }
-        fields.update(changes)
-        return Border(**fields)
+        return replaced(self, changes)
 
     @classmethod
     def with_side(

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
-from ..border import check_common
+from ..border import check_common, replaced
 from ..geometry import FloatArray, perimeter
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, split_region
@@ -87,13 +87,7 @@ class Split:
             raise BorderError(f"{exc}{hint}") from None
 
     def replace(self, **changes: Any) -> Split:
-        fields: dict[str, Any] = {
-            "polyline": self.polyline, "seed": self.seed, "extend_max_m": self.extend_max_m,
-            "extension": self.extension, "value": self.value, "id": self.id, "created": self.created,
-            "source": self.source, "meta": dict(self.meta), "enabled": self.enabled, "label": self.label,
-        }
-        fields.update(changes)
-        return Split(**fields)
+        return replaced(self, changes)
 
 
 def make_split(

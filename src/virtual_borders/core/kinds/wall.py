@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
-from ..border import check_common
+from ..border import check_common, replaced
 from ..geometry import FloatArray, perimeter
 from ..grid import OCCUPIED, OccupancyGrid
 from ..lines import Extension, extend_ends, wall_cells, wall_index_chunks
@@ -75,13 +75,7 @@ class Wall:
         return perimeter(self.polyline, closed=False)
 
     def replace(self, **changes: Any) -> Wall:
-        fields: dict[str, Any] = {
-            "polyline": self.polyline, "width": self.width, "extend_max_m": self.extend_max_m,
-            "extension": self.extension, "value": self.value, "id": self.id, "created": self.created,
-            "source": self.source, "meta": dict(self.meta), "enabled": self.enabled, "label": self.label,
-        }
-        fields.update(changes)
-        return Wall(**fields)
+        return replaced(self, changes)
 
 
 def make_wall(

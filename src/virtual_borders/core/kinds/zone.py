@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import BorderError
-from ..border import MIN_AREA_M2, check_common
+from ..border import MIN_AREA_M2, check_common, replaced
 from ..geometry import FloatArray, distinct_vertices, perimeter, signed_area
 from ..grid import OCCUPIED, OccupancyGrid
 from ..raster import rasterize, rasterize_window
@@ -106,13 +106,7 @@ class Zone:
         return rasterize(self.polygon, grid)
 
     def replace(self, **changes: Any) -> Zone:
-        fields: dict[str, Any] = {
-            "polygon": self.polygon, "limit": self.limit, "value": self.value, "id": self.id,
-            "created": self.created, "source": self.source, "meta": dict(self.meta),
-            "enabled": self.enabled, "label": self.label,
-        }
-        fields.update(changes)
-        return Zone(**fields)
+        return replaced(self, changes)
 
 
 def speed_zones(grid: OccupancyGrid, borders: Iterable[TaughtBorder]) -> list[tuple[NDArray[np.bool_], SpeedLimit]]:
