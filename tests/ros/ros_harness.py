@@ -61,6 +61,21 @@ def wait_until(what: str, predicate: Callable[[], bool], timeout_s: float, procs
     pytest.fail(f"timed out after {timeout_s:.0f} s waiting for {what}\n{logs(procs)}")
 
 
+def wait_registered(env: dict[str, str], topic: str, procs: dict[str, Any]) -> None:
+    """Wait until the master lists a publisher of ``topic``: a node fully up, before the next one
+    starts. rospy nodes that register their topics at the same moment can miss each other's
+    publisher updates (a full run once saw the simulator and the teaching node never connect)."""
+    import rosgraph
+
+    master = rosgraph.Master("/vb_test", master_uri=env["ROS_MASTER_URI"])
+
+    def listed() -> bool:
+        publishers = master.getSystemState()[0]
+        return any(name == topic and nodes for name, nodes in publishers)
+
+    wait_until(f"{topic} on the master", listed, STARTUP_S, procs)
+
+
 def logs(procs: dict[str, Any]) -> str:
     out = []
     for name, proc in procs.items():

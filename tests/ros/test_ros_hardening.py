@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from ros_harness import SHORT_S, STARTUP_S, TEACHING_S, logs, spawn, stop, wait_until
+from ros_harness import SHORT_S, STARTUP_S, TEACHING_S, logs, spawn, stop, wait_registered, wait_until
 from test_ros_integration import SCENARIO, call
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -107,11 +107,10 @@ def start_teaching(
 ) -> dict[str, subprocess.Popen[bytes]]:
     """Teach node + lock-step simulator under /use_sim_time; returns once the robot records and moves."""
     master(env).setParam("/use_sim_time", True)
-    procs = {
-        "teach": spawn("teach", [*VBORDERS, "ros", "teach", "_camera_frame:=camera_optical_frame"], env, tmp_path),
-        "sim": spawn("sim", [*VBORDERS, "ros", "sim", str(scenario_file(tmp_path)), "--lockstep", *sim_args],
-                     env, tmp_path),
-    }
+    procs = {"teach": spawn("teach", [*VBORDERS, "ros", "teach", "_camera_frame:=camera_optical_frame"], env, tmp_path)}
+    wait_registered(env, "/virtual_borders/frame_done", procs)
+    procs["sim"] = spawn("sim", [*VBORDERS, "ros", "sim", str(scenario_file(tmp_path)), "--lockstep", *sim_args],
+                         env, tmp_path)
     wait_until("recording", lambda: topics.state() == "record" and topics.moving(), TEACHING_S, procs)
     return procs
 
@@ -234,10 +233,9 @@ def test_a_namespaced_pair_runs_in_lock_step(graph: dict[str, str], tmp_path: Pa
     topics = Topics(ns="/robot1")
     env = dict(graph, ROS_NAMESPACE="robot1")
     master(graph).setParam("/use_sim_time", True)
-    procs = {
-        "teach": spawn("teach", [*VBORDERS, "ros", "teach", "_camera_frame:=camera_optical_frame"], env, tmp_path),
-        "sim": spawn("sim", [*VBORDERS, "ros", "sim", str(scenario_file(tmp_path)), "--lockstep"], env, tmp_path),
-    }
+    procs = {"teach": spawn("teach", [*VBORDERS, "ros", "teach", "_camera_frame:=camera_optical_frame"], env, tmp_path)}
+    wait_registered(graph, "/robot1/virtual_borders/frame_done", procs)
+    procs["sim"] = spawn("sim", [*VBORDERS, "ros", "sim", str(scenario_file(tmp_path)), "--lockstep"], env, tmp_path)
     try:
         # The bridge waits up to 60 s for the node's frame_done before it gives up on lock-step.
         wait_until("/robot1 recording", lambda: topics.state() == "record", 40.0, procs)

@@ -19,7 +19,7 @@ from typing import Any
 
 import pytest
 import yaml
-from ros_harness import SHORT_S, TEACHING_S, logs, require_ros, spawn, stop, wait_until
+from ros_harness import SHORT_S, TEACHING_S, logs, require_ros, spawn, stop, wait_registered, wait_until
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -135,6 +135,7 @@ def test_teach_undo_cancel_through_ros(ros_env: dict[str, str], tmp_path: Path) 
             ros_env,
             tmp_path,
         )
+        wait_registered(ros_env, "/virtual_borders/frame_done", procs)
         procs["sim"] = spawn(
             "sim",
             [*vborders, "ros", "sim", str(scenario), "--lockstep", f"--camera-dropout={DROPOUT[0]}:{DROPOUT[1]}"],
