@@ -34,7 +34,8 @@ SQUARE = np.array([[2.0, 1.0], [3.2, 1.0], [3.2, 2.0], [2.0, 2.0]])
 def _follow(
     teacher: Teacher, start: Pose2D, seconds: float, stop: float = 0.5
 ) -> list[tuple[float, Pose2D, TeacherOutput]]:
-    """A robot that turns towards the cube and drives to ``stop`` metres short of it."""
+    """A robot that turns towards the cube and drives to ``stop`` metres short of it; like the
+    teaching's controller in Keep Off, it backs away from a red cube nearer than 0.55 m."""
     pose = start
     out = []
     dt = 1 / 15
@@ -47,7 +48,10 @@ def _follow(
         dx, dy = shown.cube.x - pose.x, shown.cube.y - pose.y
         bearing = wrap_angle(math.atan2(dy, dx) - pose.theta)
         rng = math.hypot(dx, dy)
-        v = min(0.3, 0.8 * max(0.0, rng - stop)) * max(0.0, 1 - abs(bearing) / 1.0)
+        # A deadband of 2 cm, as a real controller has: the cube's wander does not creep it on.
+        v = min(0.3, 0.8 * max(0.0, rng - stop - 0.02)) * max(0.0, 1 - abs(bearing) / 1.0)
+        if shown.colour is Colour.RED and rng < 0.55:
+            v = -min(0.1, 0.8 * (0.55 - rng))
         w = max(-1.5, min(1.5, 2.0 * bearing))
         th = pose.theta + w * dt
         pose = Pose2D(pose.x + v * dt * math.cos(th), pose.y + v * dt * math.sin(th), th)
@@ -225,7 +229,7 @@ def test_the_side_is_shown_on_free_floor(style: TeacherStyle) -> None:
 @pytest.mark.parametrize("robot", [(3.4, 1.8), (3.38, 1.75)])
 def test_in_a_small_area_around_the_robot_the_side_is_shown_deep_inside(robot: tuple[float, float]) -> None:
     """A 0.8 m square: the follower ends the recording in its middle. The person puts the cube
-    as deep in as the robot's body allows (it backs away as the person comes), not a hand's
+    as deep in as the area allows, the robot backing away as the person comes, not a hand's
     breadth off its bumper: there, 0.13 m in, the learned border's few centimetres of error left
     it closer than the side margin and the teaching failed (2 of 9 such trials)."""
     square = np.array([[3.0, 1.4], [3.8, 1.4], [3.8, 2.2], [3.0, 2.2]])
@@ -236,9 +240,43 @@ def test_in_a_small_area_around_the_robot_the_side_is_shown_deep_inside(robot: t
         teacher.update(0.0, Pose2D(*robot, 0.0))
         point = teacher._choose_keep_off_point(np.array(robot))
         assert point_in_polygon(point, square)
-        assert np.hypot(*(point - robot)) >= 0.18 + 0.5 * CUBE.size_m
         clear.append(float(point_segment_distances(point.reshape(1, 2), square)[0]))
-    assert min(clear) >= 0.16
+    assert min(clear) >= 0.25
+
+
+def test_a_guide_holds_the_cube_on_the_floor_past_a_corner_by_a_wall() -> None:
+    """A wall 0.15 m past the square's second corner: the hold past that corner (0.5 m) would be
+    inside it, where the camera never sees the cube. The guide holds it at the wall instead, the
+    robot stops short, and once it has stood still the person swings the cube round from there:
+    the teaching goes on to the end."""
+    def free_at(p: np.ndarray) -> bool:
+        return bool(p[0] < 3.35)
+
+    teacher = make_teacher(TeacherConfig(style=TeacherStyle.GUIDE), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                           np.random.default_rng(5), free_at=free_at)
+    log = _follow(teacher, Pose2D(1.0, 1.0, 0.0), 150.0)
+    assert [what.split(":")[0] for _, what in teacher.log] == ["record", "finish", "hold"]
+    cubes = np.array([[s.cube.x, s.cube.y] for _, _, s in log if s.cube is not None])
+    assert cubes[:, 0].max() < 3.35 - 0.5 * CUBE.size_m + 0.05  # up to the placement noise
+
+
+def test_a_walker_shows_blue_on_the_line_when_the_robot_stopped_short_of_the_start() -> None:
+    """The robot stands 0.3 m short of the start (a small area, furniture) and does not come
+    closer. The person carries the cube round the start itself onto the first edge and shows
+    blue there: before, round the robot, blue began 0.3 m inside the border, off the line."""
+    teacher = make_teacher(TeacherConfig(style=TeacherStyle.WALK), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                           np.random.default_rng(6))
+    robot = Pose2D(2.0, 0.7, math.pi / 2)  # facing the start (2, 1) from below; the first edge runs +x
+    first_blue = None
+    for k in range(15 * 30):
+        shown = teacher.update(k / 15, robot)
+        if shown.cube is not None:  # it turns on the spot after the cube
+            robot = Pose2D(robot.x, robot.y, math.atan2(shown.cube.y - robot.y, shown.cube.x - robot.x))
+        if shown.phase is TeacherPhase.RECORD and shown.cube is not None:
+            first_blue = np.array([shown.cube.x, shown.cube.y])
+            break
+    assert first_blue is not None
+    assert float(point_segment_distances(first_blue.reshape(1, 2), SQUARE)[0]) < 0.06
 
 
 def test_first_placement_is_on_free_floor() -> None:

@@ -424,8 +424,8 @@ class Teacher:
     """
 
     style: TeacherStyle
-    # Whether every cube position is pulled back onto free floor (a person stands on the floor);
-    # GUIDE's holds past a corner stay where they are (pulled back, the robot never reaches it).
+    # Whether every cube position is pulled back onto free floor (a person stands on the floor,
+    # and cannot hold the cube inside a wall or a cupboard, where it is hidden from the robot).
     holds_on_free_floor = True
     # Whether a swing round a corner walks at the person's pace regardless of where the cube is
     # (WALK); GUIDE advances the swing only once the cube has caught up with it.
@@ -476,6 +476,7 @@ class Teacher:
         self._manoeuvre = _Manoeuvre.FOLLOW
         self._pos: FloatArray | None = None
         self._t: float | None = None
+        self._robot: Pose2D | None = None
         self._s_robot = 0.0
         self._corner = 0
         self._approach: FloatArray | None = None
@@ -557,6 +558,7 @@ class Teacher:
         cfg = self.config
         dt = 0.0 if self._t is None else max(0.0, t - self._t)
         self._t = t
+        self._robot = robot
         self._update_style(t, dt)
         if self._pos is None:
             first = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
@@ -682,12 +684,18 @@ class Teacher:
             self._approach = (start - here) / gap if gap > 1e-9 else self.path.first_direction.copy()
         desired = start + min(cfg.lead_m - gap, self.hold_m) * self._approach
         if self._reached(t, robot, start):
+            # A person who walks the line carries the cube round the start itself onto the first
+            # edge, where blue is shown: a robot that stopped short of the start (a small area,
+            # furniture) has it ahead, and a swing round the robot would end inside the border,
+            # off the line. One who leads swings round the robot, which turns on its spot.
+            at_start = not self.swings_at_pace or float(np.hypot(*(robot.xy - start))) <= cfg.corner_reach_m
             self._start_swing(
                 robot,
                 self._approach,
                 self.path.first_direction,
                 on_straight=lambda: self._begin_wait(t, TeacherPhase.RECORD),
                 min_turn_deg=_START_ALIGN_DEG,
+                centre=None if at_start else start,
             )
         return desired
 
@@ -711,9 +719,11 @@ class Teacher:
         e_out: FloatArray,
         on_straight: Callable[[], None],
         min_turn_deg: float | None = None,
+        centre: FloatArray | None = None,
     ) -> None:
         """Carry the cube around the robot (standing on the corner) from where it is to the
-        direction ``e_out``, at the cube's present distance: the robot turns on the spot."""
+        direction ``e_out``, at the cube's present distance: the robot turns on the spot.
+        ``centre``: round that point instead of the robot."""
         assert self._pos is not None
         a_in = math.atan2(e_in[1], e_in[0])
         a_out = math.atan2(e_out[1], e_out[0])
@@ -721,7 +731,8 @@ class Teacher:
         if abs(wrap_angle(a_out - a_in)) < math.radians(limit):
             on_straight()
             return
-        rel = self._pos - robot.xy
+        about = robot.xy if centre is None else np.asarray(centre, dtype=np.float64)
+        rel = self._pos - about
         a0 = math.atan2(rel[1], rel[0])
         radius = min(max(float(np.hypot(*rel)), self.view.min_range_m + 0.02), self.view.max_range_m)
         self._manoeuvre = _Manoeuvre.SWING
@@ -732,7 +743,7 @@ class Teacher:
             a1 += 2 * math.pi
         elif turn < 0 and a1 > a0:
             a1 -= 2 * math.pi
-        self._swing = (robot.xy.copy(), radius, a0, a1)
+        self._swing = (about.copy(), radius, a0, a1)
 
     def _swing_step(self, dt: float, on_done: Callable[[], None]) -> FloatArray:
         assert self._swing is not None and self._pos is not None
@@ -741,7 +752,10 @@ class Teacher:
         # The angle advances only once the cube has caught up with it: a walking pace on the arc.
         # WALK walks the arc at its pace whatever: where the arc passes through a wall the cube is
         # held short of it (on free floor) and never catches up.
-        if self.swings_at_pace or float(np.hypot(*(self._pos - target))) < 0.02:
+        # A point of the arc inside a wall or a cupboard is reached where the floor ends on the
+        # way back to the robot (``_on_free_floor``), as the cube is carried there.
+        reach = target if self._robot is None else self._on_free_floor(self._robot, target)
+        if self.swings_at_pace or float(np.hypot(*(self._pos - reach))) < 0.02:
             step = self._pace() * dt / r
             a = a_end if abs(a_end - a) <= step else a + math.copysign(step, a_end - a)
             self._swing = (centre, r, a, a_end)
@@ -825,13 +839,12 @@ class Teacher:
             enough = min(cfg.keep_off_offset_m, float(clear.max())) * 0.8
             seen = (clear >= enough) & (gap >= self.view.min_range_m + 0.15)
             if not seen.any():
-                # The robot stands in a small area: the deepest point not under the robot's
-                # body. Carried there, the cube is held in view beyond the range the robot backs
-                # away from (``_keep_off_view``), so the robot makes room as the person comes.
-                off_robot = gap >= self._robot_radius_m + 0.5 * self.cube.size_m + 0.02
-                if off_robot.any():
-                    deepest = float(clear[off_robot].max())
-                    seen = off_robot & (clear >= 0.8 * deepest)
+                # The robot stands in a small area: as deep in as the area allows, perhaps where
+                # the robot stands. Carried there, the cube is held in view beyond the range the
+                # robot backs away from (``_keep_off_view``), so the robot makes room as the
+                # person comes; put down off the middle, its few centimetres from the learned
+                # border would leave the side uncertain.
+                seen = clear >= 0.8 * float(clear.max())
             for k in np.flatnonzero(seen)[np.argsort(near[seen])][:200]:
                 if self._standable(cands[k]):
                     return np.asarray(cands[k], dtype=np.float64)
@@ -857,5 +870,23 @@ class Teacher:
         for f in np.linspace(0.95, 0.0, 20):
             q = here + f * (p - here)
             if self._standable(q):
-                return np.asarray(q, dtype=np.float64)
-        return p
+                if float(np.hypot(*(q - here))) >= self.view.min_range_m:
+                    return np.asarray(q, dtype=np.float64)
+                break
+        # Where the floor ends nearer than the camera sees (the robot faces a wall), the person
+        # holds the cube where the robot does see it, on floor as far towards the wanted
+        # bearing as its view allows, so that it turns that way; a cube held at its bumper it
+        # never sees, and one held straight ahead of it does not turn it.
+        v = self.view
+        rel = p - here
+        want = wrap_angle(math.atan2(rel[1], rel[0]) - robot.theta - v.axis_rad)
+        want_r = float(np.hypot(*rel))
+        best: tuple[float, float, FloatArray] | None = None
+        for b in np.linspace(-v.half_angle_rad, v.half_angle_rad, 9):
+            for r in np.linspace(v.min_range_m + 0.05, min(v.max_range_m, v.min_range_m + 0.8), 5):
+                a = robot.theta + v.axis_rad + b
+                q = here + r * np.array([math.cos(a), math.sin(a)])
+                key = (round(abs(wrap_angle(b - want)), 6), abs(r - want_r))
+                if self._standable(q) and (best is None or key < best[:2]):
+                    best = (*key, q)
+        return p if best is None else np.asarray(best[2], dtype=np.float64)

@@ -11,9 +11,9 @@ class GuideTeacher(Teacher):
     until the robot stands on the corner and swings it round onto the next edge."""
 
     style = TeacherStyle.GUIDE
-    # Pulled back from a wall towards the robot, a hold past a corner would stop the robot short
-    # of its corner for good.
-    holds_on_free_floor = False
+    # A hold past a corner inside a wall or a cupboard is pulled back onto the floor (base):
+    # the robot then stops short of that corner and, once it has stood still for
+    # ``stall_wait_s``, the person swings the cube round from there (``_reached``).
     swings_at_pace = False
 
     def _record(self, t: float, dt: float, robot: Pose2D) -> FloatArray:
@@ -39,7 +39,11 @@ class GuideTeacher(Teacher):
             desired = corner.point + min(s_goal - corner.s, self.hold_m) * corner.e_in
         # Progress guards against taking the end of the loop (the first vertex) for reached at
         # the start, or a corner for reached from across a narrow part of the polygon.
-        near = self._s_robot >= corner.s - 3.5 * cfg.corner_reach_m
+        # A robot that stopped short of a hold pulled back against a wall, and stays there, is
+        # as near as it gets: up to its stop distance short of the cube, which is at the corner.
+        near = self._s_robot >= corner.s - 3.5 * cfg.corner_reach_m or (
+            self._robot_stalled(t) and self._s_robot >= corner.s - self._robot_stop_m - 0.1
+        )
         if not corner.sharp:
             # The loop closes on a smooth stretch: red once the robot is round, without a stop.
             if self._s_robot >= corner.s - cfg.corner_reach_m:
