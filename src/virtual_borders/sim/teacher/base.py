@@ -870,23 +870,5 @@ class Teacher:
         for f in np.linspace(0.95, 0.0, 20):
             q = here + f * (p - here)
             if self._standable(q):
-                if float(np.hypot(*(q - here))) >= self.view.min_range_m:
-                    return np.asarray(q, dtype=np.float64)
-                break
-        # Where the floor ends nearer than the camera sees (the robot faces a wall), the person
-        # holds the cube where the robot does see it, on floor as far towards the wanted
-        # bearing as its view allows, so that it turns that way; a cube held at its bumper it
-        # never sees, and one held straight ahead of it does not turn it.
-        v = self.view
-        rel = p - here
-        want = wrap_angle(math.atan2(rel[1], rel[0]) - robot.theta - v.axis_rad)
-        want_r = float(np.hypot(*rel))
-        best: tuple[float, float, FloatArray] | None = None
-        for b in np.linspace(-v.half_angle_rad, v.half_angle_rad, 9):
-            for r in np.linspace(v.min_range_m + 0.05, min(v.max_range_m, v.min_range_m + 0.8), 5):
-                a = robot.theta + v.axis_rad + b
-                q = here + r * np.array([math.cos(a), math.sin(a)])
-                key = (round(abs(wrap_angle(b - want)), 6), abs(r - want_r))
-                if self._standable(q) and (best is None or key < best[:2]):
-                    best = (*key, q)
-        return p if best is None else np.asarray(best[2], dtype=np.float64)
+                return np.asarray(q, dtype=np.float64)
+        return p
