@@ -687,8 +687,13 @@ class Teacher:
             # A person who walks the line carries the cube round the start itself onto the first
             # edge, where blue is shown: a robot that stopped short of the start (a small area,
             # furniture) has it ahead, and a swing round the robot would end inside the border,
-            # off the line. One who leads swings round the robot, which turns on its spot.
-            at_start = not self.swings_at_pace or float(np.hypot(*(robot.xy - start))) <= cfg.corner_reach_m
+            # off the line. One who leads swings round the robot, which turns on its spot; so
+            # does one who teaches a line, whose start may be at a wall (a doorway's jamb).
+            at_start = (
+                not self.swings_at_pace
+                or not self.path.closed
+                or float(np.hypot(*(robot.xy - start))) <= cfg.corner_reach_m
+            )
             self._start_swing(
                 robot,
                 self._approach,
