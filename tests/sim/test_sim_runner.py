@@ -111,11 +111,13 @@ def test_teacher_leaving_the_view_stops_the_robot() -> None:
 
 
 def test_collision_is_a_failure_with_the_reason() -> None:
-    # The border runs through the desk along the lab's top wall; the desk does not hide the cube
-    # (held up above it, occlusion off), and the teaching believes the robot far thinner than it
-    # is (its obstacle guard keeps only that disc off the desk), so the robot follows it into it.
+    # The border runs through the desk along the lab's top wall; the person holds the cube on the
+    # floor at the desk's edge (occlusion off), and the teaching believes the robot far thinner
+    # than it is (its obstacle guard keeps only that disc off the desk) and lets it come within
+    # 0.1 m of the cube, so the robot drives into the desk.
     border = [[1.0, 2.3], [2.0, 2.3], [2.0, 3.2], [1.0, 3.2]]
-    thin = {"controller": {"robot_radius_m": 0.01, "obstacle_margin_m": 0.0}}
+    thin = {"controller": {"robot_radius_m": 0.01, "obstacle_margin_m": 0.0, "stop_distance_m": 0.1,
+                           "min_stop_distance_m": 0.1}}
     r = run_scenario(_scenario(border=border, start_pose=[0.9, 1.6, 0.0], camera={"occlusion_height_m": 0.0},
                                teaching=thin))
     assert not r.success
