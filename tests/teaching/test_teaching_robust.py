@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -645,6 +646,12 @@ def test_back_off_blocked_by_an_obstacle_says_why() -> None:
             break
     assert s.outcome is not None and s.outcome.kind is OutcomeKind.DONE, s.outcome
     assert "could not back off" in s.outcome.reason and "obstacle" in s.outcome.reason
+    # It says how far it got: on the border, not "0.23 m of the 0.23 m needed is clear" (it
+    # printed the distance reached plus the distance needed).
+    got = re.search(r"\((\d\.\d\d) m clear of the border, of the 0\.23 m needed\)|still (\d\.\d\d) m inside",
+                    s.outcome.reason)
+    assert got is not None, s.outcome.reason
+    assert float(got.group(1) or got.group(2)) < 0.05
     assert s.border is not None and s.border.side is KeepOffSide.INSIDE
 
 

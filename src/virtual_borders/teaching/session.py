@@ -738,7 +738,12 @@ class TeachingSession:
             self._blocked_since = None
         why = None
         if self._blocked_since is not None and t - self._blocked_since >= 2.0:
-            why = f"a mapped obstacle is in the way ({here + need:.2f} m of the {need:.2f} m needed is clear)"
+            reached = (
+                f"{abs(here):.2f} m clear of the border, of the {need:.2f} m needed"
+                if here >= 0.0
+                else f"still {-here:.2f} m inside the side kept off, {need:.2f} m out needed"
+            )
+            why = f"a mapped obstacle is in the way ({reached})"
         elif t - self._back_off_since > cfg.back_off_timeout_s:
             why = f"it did not get clear within {cfg.back_off_timeout_s:g} s"
         if why is not None:
