@@ -476,7 +476,6 @@ class Teacher:
         self._manoeuvre = _Manoeuvre.FOLLOW
         self._pos: FloatArray | None = None
         self._t: float | None = None
-        self._robot: Pose2D | None = None
         self._s_robot = 0.0
         self._corner = 0
         self._approach: FloatArray | None = None
@@ -558,7 +557,6 @@ class Teacher:
         cfg = self.config
         dt = 0.0 if self._t is None else max(0.0, t - self._t)
         self._t = t
-        self._robot = robot
         self._update_style(t, dt)
         if self._pos is None:
             first = self.view.clamp(robot, robot.transform_points(np.array([[cfg.lead_m, 0.0]]))[0])
@@ -673,7 +671,7 @@ class Teacher:
         cfg = self.config
         start = self.path.at(0.0)
         if self._manoeuvre is _Manoeuvre.SWING:
-            return self._swing_step(dt, on_done=lambda: self._begin_wait(t, TeacherPhase.RECORD))
+            return self._swing_step(dt, robot, on_done=lambda: self._begin_wait(t, TeacherPhase.RECORD))
         if self._manoeuvre is _Manoeuvre.WAIT:
             return self._pos if self._pos is not None else start
         here = robot.xy
@@ -750,7 +748,7 @@ class Teacher:
             a1 -= 2 * math.pi
         self._swing = (about.copy(), radius, a0, a1)
 
-    def _swing_step(self, dt: float, on_done: Callable[[], None]) -> FloatArray:
+    def _swing_step(self, dt: float, robot: Pose2D, on_done: Callable[[], None]) -> FloatArray:
         assert self._swing is not None and self._pos is not None
         centre, r, a, a_end = self._swing
         target = centre + r * np.array([math.cos(a), math.sin(a)])
@@ -759,7 +757,7 @@ class Teacher:
         # held short of it (on free floor) and never catches up.
         # A point of the arc inside a wall or a cupboard is reached where the floor ends on the
         # way back to the robot (``_on_free_floor``), as the cube is carried there.
-        reach = target if self._robot is None else self._on_free_floor(self._robot, target)
+        reach = self._on_free_floor(robot, target)
         if self.swings_at_pace or float(np.hypot(*(self._pos - reach))) < 0.02:
             step = self._pace() * dt / r
             a = a_end if abs(a_end - a) <= step else a + math.copysign(step, a_end - a)

@@ -26,7 +26,7 @@ class GuideTeacher(Teacher):
         if self._manoeuvre is _Manoeuvre.WAIT:
             return self._pos if self._pos is not None else here
         if self._manoeuvre is _Manoeuvre.SWING:
-            return self._swing_step(dt, on_done=self._next_corner)
+            return self._swing_step(dt, robot, on_done=self._next_corner)
         corner = path.corners[self._corner]
         s_goal = self._s_robot + cfg.lead_m
         if s_goal <= corner.s or not corner.sharp:
