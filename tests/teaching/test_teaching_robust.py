@@ -20,7 +20,7 @@ from virtual_borders.teaching.config import BorderSource, ControllerConfig, Fusi
 from virtual_borders.teaching.controller import VelocityCommand
 from virtual_borders.teaching.events import ACTIVE_STATES, Event, EventKind, OutcomeKind, TeachingState
 from virtual_borders.teaching.extraction import extract_polygon, remove_small_loops
-from virtual_borders.teaching.fusion import fuse_border_path
+from virtual_borders.teaching.fusion import find_swings, fuse_border_path
 from virtual_borders.teaching.safety import ObstacleGuard
 from virtual_borders.teaching.session import TeachingSession
 
@@ -371,6 +371,29 @@ def test_a_robot_turning_after_the_cube_as_the_recording_ends_is_not_a_led_corne
         FusionConfig(min_lead_on_m=0.0)
 
 
+def test_a_follower_lagging_round_an_acute_last_corner_keeps_that_corner() -> None:
+    """A walked border whose last corner is a 40° tip: the person walks up to the tip (0, 0) and
+    on down the first edge; the follower, straight-line 0.5 m behind, is still on the last edge
+    0.7 m short of the tip (1.2 m of path behind the cube) when the recording ends. The path's tail is cut only where
+    the robot got onto it. Before, the nearest point of the last ``search_m`` of path was that
+    window's own start, 0.27 m from the robot, and the cut took the tip off."""
+    half = math.radians(20.0)
+    last_edge = [(-math.cos(half) * d, -math.sin(half) * d) for d in np.linspace(2.0, 0.0, 81)]
+    first_edge = [(-math.cos(half) * d, math.sin(half) * d) for d in np.linspace(0.025, 0.5, 20)]
+    trail = np.array(last_edge + first_edge)
+    tt = np.arange(len(trail)) * 0.1
+    robot = np.array([-math.cos(half) * 0.72, -math.sin(half) * 0.72 - 0.1])  # stopped short
+    track = np.array([(tt[-1] - 1.0 + 0.1 * k, robot[0] - 0.01 * (10 - k), robot[1], 0.0) for k in range(11)])
+    cfg = FusionConfig(blend_m=0.0)
+    seg = np.hypot(*np.diff(trail, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    window_start = trail[int(np.searchsorted(s, s[-1] - cfg.search_m)) - 1]
+    assert 0.2 < float(np.hypot(*(window_start - robot))) < cfg.end_snap_m  # the old cut's trigger
+    out = fuse_border_path(trail, tt, track, cfg)
+    assert float(np.min(np.hypot(*out.T))) < 1e-9  # the tip is kept
+    assert np.array_equal(out, trail)
+
+
 def test_the_fused_path_averages_the_trail_with_the_robot_path_where_they_run_together() -> None:
     """A trail wandering 3 cm either side of the line y = 0, the robot's path on the line: the
     fused path is nearer the line. Where the robot cut a corner 0.2 m inside, the trail's corner
@@ -403,6 +426,32 @@ def test_within_the_full_band_the_fused_path_is_the_midpoint_of_the_trail_and_th
     assert np.allclose(taper[:, 1], 0.05 - 0.5 * 0.5 * 0.05, atol=1e-9)
     with pytest.raises(ConfigError, match="blend_full_m"):
         FusionConfig(blend_m=0.05, blend_full_m=0.06)
+
+
+def test_once_a_corner_was_led_the_fused_path_trusts_the_robot_path_more_along_the_edges() -> None:
+    """The led corner of ``_led_round`` with the robot's path 10 cm beside the trail along the
+    first edge (the localization error of two moments). A person who leads the robot drives it
+    behind the cube held on the line, so there the fused path goes ``led_blend_weight`` of the
+    way to the robot's path; the same edge walked (no led corner) keeps the walked blend, which
+    at 10 cm apart moves it only a sixth of the way. Before, both moved a sixth."""
+    trail, tt, track = _led_round((2.0, 0.0), 90.0)
+    shifted = track.copy()
+    on_edge1 = (track[:, 0] < tt[50]) & (track[:, 1] > 0.3)
+    shifted[on_edge1, 2] = -0.1
+    cfg = FusionConfig()
+    assert find_swings(trail, tt, shifted, cfg)  # the corner still reads as led
+    led = fuse_border_path(trail, tt, shifted, cfg)
+    mid_edge = (led[:, 0] > 0.5) & (led[:, 0] < 1.0) & (np.abs(led[:, 1]) < 0.2)
+    assert np.allclose(led[mid_edge, 1], -cfg.led_blend_weight * 0.1, atol=1e-9)
+    walked = fuse_border_path(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], cfg)
+    assert not find_swings(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], cfg)
+    part = (walked[:, 0] > 0.5) & (walked[:, 0] < 1.0)
+    taper = 0.5 * (cfg.blend_m - 0.1) / (cfg.blend_m - cfg.blend_full_m)  # 10 cm: in the taper
+    assert np.allclose(walked[part, 1], -taper * 0.1, atol=1e-9)
+    with pytest.raises(ConfigError, match="led_blend_weight"):
+        FusionConfig(led_blend_weight=0.0)
+    with pytest.raises(ConfigError, match="led_blend_full_m"):
+        FusionConfig(led_blend_m=0.1, led_blend_full_m=0.14)
 
 
 def test_the_far_trail_rule_is_validated() -> None:

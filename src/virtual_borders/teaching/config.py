@@ -162,6 +162,19 @@ class FusionConfig:
     # band it raised guide's mean region IoU by 0.009 and lowered walk's by 0.001, novice's by 0.002.
     blend_m: float = 0.12
     blend_full_m: float = 0.06
+    # Once a corner was read as led, the person leads the robot: it drives each edge behind a
+    # cube held on the line, so its path is the better observation there (only its own
+    # localization error; the trail adds the heading error times the cube's range, and the
+    # hand's). Then each point within ``led_blend_full_m`` of the robot's path moves
+    # ``led_blend_weight`` of the way to it, tapering to nothing at ``led_blend_m``. A walked
+    # border has no led corner and keeps the midpoint: there the follower's lagging path is
+    # the worse one beyond a few centimetres. Chosen on the development set (seed offset 7000,
+    # `guide` mean region IoU 0.9325 -> 0.9387, min 0.862 -> 0.876) and held on the untouched
+    # seeds (13000: 0.9345 -> 0.9397, min 0.866 -> 0.889; `novice`, with one led corner in 50
+    # trials, -0.0006; `walk` has none).
+    led_blend_m: float = 0.2
+    led_blend_full_m: float = 0.14
+    led_blend_weight: float = 0.8
     search_m: float = 1.0
     # The trail observed during the turn is cut, less this fraction of the turn at either end.
     turn_trim: float = 0.05
@@ -169,10 +182,15 @@ class FusionConfig:
     end_snap_m: float = 0.3
 
     def __post_init__(self) -> None:
-        _check_positive(self, allow_zero=("turn_trim", "blend_m", "blend_full_m"))
-        if self.blend_m > 0 and self.blend_full_m > self.blend_m:
+        _check_positive(self, allow_zero=("turn_trim", "blend_m", "blend_full_m", "led_blend_m", "led_blend_full_m"))
+        for band, full in (("blend_m", "blend_full_m"), ("led_blend_m", "led_blend_full_m")):
+            if getattr(self, band) > 0 and getattr(self, full) > getattr(self, band):
+                raise ConfigError(
+                    f"FusionConfig.{full}: expected <= {band} = {getattr(self, band)}, got {getattr(self, full)!r}"
+                )
+        if not 0.0 < self.led_blend_weight <= 1.0:
             raise ConfigError(
-                f"FusionConfig.blend_full_m: expected <= blend_m = {self.blend_m}, got {self.blend_full_m!r}"
+                f"FusionConfig.led_blend_weight: expected a fraction in (0, 1], got {self.led_blend_weight!r}"
             )
         if not 0.0 <= self.turn_trim < 0.5:
             raise ConfigError(f"FusionConfig.turn_trim: expected a fraction in [0, 0.5), got {self.turn_trim!r}")

@@ -162,16 +162,24 @@ def fuse_border_path(
     swings = find_swings(p, tt, tr, cfg)
     fused = _cut_swings(p, swings, cfg) if swings else p.copy()
     fused = _end_where_the_robot_stopped(fused, tr, cfg)
-    return _blend_with_track(fused, tr[:, 1:3], cfg.blend_m, cfg.blend_full_m) if cfg.blend_m > 0 else fused
+    # A person seen leading the robot round a corner leads it along the edges too: its path
+    # is then trusted more (``led_blend_*``); a walked border keeps the midpoint.
+    if swings:
+        blend, full, weight = cfg.led_blend_m, cfg.led_blend_full_m, cfg.led_blend_weight
+    else:
+        blend, full, weight = cfg.blend_m, cfg.blend_full_m, 0.5
+    return _blend_with_track(fused, tr[:, 1:3], blend, full, weight) if blend > 0 else fused
 
 
-def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float, full_m: float = 0.0) -> FloatArray:
+def _blend_with_track(
+    path: FloatArray, track: FloatArray, blend_m: float, full_m: float = 0.0, weight: float = 0.5
+) -> FloatArray:
     """Where the robot's path runs along the fused path, the two are two observations of one
     line: the cube's, with the person's hand wandering, and the robot's, which follows the cube
     with a lag that smooths that wander out; each carries the localization error of its own
-    moment. Each point within ``full_m`` of the robot's path moves to the midpoint with its
-    nearest point, and the move tapers to nothing at ``blend_m``, so the corners where the two
-    part (a follower cutting a walked corner) stay the trail's."""
+    moment. Each point within ``full_m`` of the robot's path moves ``weight`` of the way to its
+    nearest point (0.5: the midpoint), and the move tapers to nothing at ``blend_m``, so the
+    corners where the two part (a follower cutting a walked corner) stay the trail's."""
     if len(track) < 2 or len(path) == 0:
         return path
     a, b = track[:-1], track[1:]
@@ -187,7 +195,7 @@ def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float, full_
         k = np.argmin(d, axis=1)
         rows = np.arange(len(p))
         near, dist = q[rows, k], d[rows, k]
-        w = 0.5 * np.clip((blend_m - dist) / max(blend_m - full_m, 1e-9), 0.0, 1.0)
+        w = weight * np.clip((blend_m - dist) / max(blend_m - full_m, 1e-9), 0.0, 1.0)
         out[lo : lo + chunk] = p + w[:, None] * (near - p)
     return out
 
@@ -248,6 +256,11 @@ def _end_where_the_robot_stopped(path: FloatArray, track: FloatArray, cfg: Fusio
     d = np.hypot(*(near - end).T)
     k = int(np.argmin(d))
     if float(d[k]) > cfg.end_snap_m:
+        return path
+    if first > 0 and k == 0 and f[0] == 0.0:
+        # Nearest at the window's own start: the robot is nearer still to the path before it,
+        # so it never got onto the tail. A follower lagging round an acute last corner ends
+        # more than ``search_m`` of path behind the cube; cutting there would cut that corner.
         return path
     out: FloatArray = np.vstack([path[: first + k + 1], near[k].reshape(1, 2)])
     return out
