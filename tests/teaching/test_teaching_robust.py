@@ -428,30 +428,37 @@ def test_within_the_full_band_the_fused_path_is_the_midpoint_of_the_trail_and_th
         FusionConfig(blend_m=0.05, blend_full_m=0.06)
 
 
-def test_once_a_corner_was_led_the_fused_path_trusts_the_robot_path_more_along_the_edges() -> None:
+def test_once_corners_were_led_the_fused_path_trusts_the_robot_path_more_along_the_edges() -> None:
     """The led corner of ``_led_round`` with the robot's path 10 cm beside the trail along the
     first edge (the localization error of two moments). A person who leads the robot drives it
     behind the cube held on the line, so there the fused path goes ``led_blend_weight`` of the
-    way to the robot's path; the same edge walked (no led corner) keeps the walked blend, which
-    at 10 cm apart moves it only a sixth of the way. Before, both moved a sixth."""
+    way to the robot's path. A recording with fewer led corners than ``led_blend_min_corners``
+    (here one, against the default two: a walked one with a follower that stalled at a corner)
+    keeps the walked blend, which at 10 cm apart moves it a sixth of the way, as does the same
+    edge walked. Before, all three moved a sixth."""
     trail, tt, track = _led_round((2.0, 0.0), 90.0)
     shifted = track.copy()
     on_edge1 = (track[:, 0] < tt[50]) & (track[:, 1] > 0.3)
     shifted[on_edge1, 2] = -0.1
     cfg = FusionConfig()
-    assert find_swings(trail, tt, shifted, cfg)  # the corner still reads as led
-    led = fuse_border_path(trail, tt, shifted, cfg)
-    mid_edge = (led[:, 0] > 0.5) & (led[:, 0] < 1.0) & (np.abs(led[:, 1]) < 0.2)
-    assert np.allclose(led[mid_edge, 1], -cfg.led_blend_weight * 0.1, atol=1e-9)
-    walked = fuse_border_path(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], cfg)
-    assert not find_swings(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], cfg)
-    part = (walked[:, 0] > 0.5) & (walked[:, 0] < 1.0)
     taper = 0.5 * (cfg.blend_m - 0.1) / (cfg.blend_m - cfg.blend_full_m)  # 10 cm: in the taper
+    assert len(find_swings(trail, tt, shifted, cfg)) == 1  # the corner still reads as led
+    one = FusionConfig(led_blend_min_corners=1)
+    led = fuse_border_path(trail, tt, shifted, one)
+    mid_edge = (led[:, 0] > 0.5) & (led[:, 0] < 1.0) & (np.abs(led[:, 1]) < 0.2)
+    assert np.allclose(led[mid_edge, 1], -one.led_blend_weight * 0.1, atol=1e-9)
+    single = fuse_border_path(trail, tt, shifted, cfg)
+    assert np.allclose(single[mid_edge, 1], -taper * 0.1, atol=1e-9)
+    walked = fuse_border_path(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], one)
+    assert not find_swings(trail[:40], tt[:40], shifted[shifted[:, 0] <= tt[39]], one)
+    part = (walked[:, 0] > 0.5) & (walked[:, 0] < 1.0)
     assert np.allclose(walked[part, 1], -taper * 0.1, atol=1e-9)
     with pytest.raises(ConfigError, match="led_blend_weight"):
         FusionConfig(led_blend_weight=0.0)
     with pytest.raises(ConfigError, match="led_blend_full_m"):
         FusionConfig(led_blend_m=0.1, led_blend_full_m=0.14)
+    with pytest.raises(ConfigError, match="led_blend_min_corners"):
+        FusionConfig(led_blend_min_corners=0)
 
 
 def test_the_far_trail_rule_is_validated() -> None:

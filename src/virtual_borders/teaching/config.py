@@ -162,19 +162,22 @@ class FusionConfig:
     # band it raised guide's mean region IoU by 0.009 and lowered walk's by 0.001, novice's by 0.002.
     blend_m: float = 0.12
     blend_full_m: float = 0.06
-    # Once a corner was read as led, the person leads the robot: it drives each edge behind a
-    # cube held on the line, so its path is the better observation there (only its own
-    # localization error; the trail adds the heading error times the cube's range, and the
-    # hand's). Then each point within ``led_blend_full_m`` of the robot's path moves
-    # ``led_blend_weight`` of the way to it, tapering to nothing at ``led_blend_m``. A walked
-    # border has no led corner and keeps the midpoint: there the follower's lagging path is
-    # the worse one beyond a few centimetres. Chosen on the development set (seed offset 7000,
-    # `guide` mean region IoU 0.9325 -> 0.9387, min 0.862 -> 0.876) and held on the untouched
-    # seeds (13000: 0.9345 -> 0.9397, min 0.866 -> 0.889; `novice`, with one led corner in 50
-    # trials, -0.0006; `walk` has none).
+    # Once at least ``led_blend_min_corners`` corners were read as led, the person leads the
+    # robot: it drives each edge behind a cube held on the line, so its path is the better
+    # observation there (only its own localization error; the trail adds the heading error
+    # times the cube's range, and the hand's). Then each point within ``led_blend_full_m`` of
+    # the robot's path moves ``led_blend_weight`` of the way to it, tapering to nothing at
+    # ``led_blend_m``. A walked border has no led corner and keeps the midpoint: there the
+    # follower's lagging path is the worse one beyond a few centimetres. A person who leads,
+    # leads round every corner (every guided recording of three seed sets had at least 4); one
+    # led-looking turn in a walked recording is a follower that stalled at a corner (with one
+    # enough, such `novice` trials fell by 0.012-0.029). Chosen on the development set (seed
+    # offset 7000, `guide` mean region IoU 0.9325 -> 0.9387, min 0.862 -> 0.876) and held on
+    # the untouched seeds (13000: 0.9345 -> 0.9397, min 0.866 -> 0.889).
     led_blend_m: float = 0.2
     led_blend_full_m: float = 0.14
     led_blend_weight: float = 0.8
+    led_blend_min_corners: int = 2
     search_m: float = 1.0
     # The trail observed during the turn is cut, less this fraction of the turn at either end.
     turn_trim: float = 0.05

@@ -29,7 +29,12 @@ a corner and came back to it, bringing the cube back towards the robot before it
 (``max_retreat_m``), did not lead it there; nor did one after whose turn the cube was not led on
 along a next edge (``min_lead_on_m``: the recording ended there). The path's tail, where
 the cube was still ahead of the robot when the recording ended, is cut where the path passes
-nearest to the robot's final position.
+nearest to the robot's final position, if the robot got onto it.
+
+Last, where the robot's path runs along the fused path the two are averaged: the midpoint
+within ``blend_full_m``; once ``led_blend_min_corners`` corners were led, the person leads the
+robot along the edges too and its path is trusted more (``led_blend_weight`` of the way, within
+``led_blend_full_m``).
 
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
@@ -162,9 +167,9 @@ def fuse_border_path(
     swings = find_swings(p, tt, tr, cfg)
     fused = _cut_swings(p, swings, cfg) if swings else p.copy()
     fused = _end_where_the_robot_stopped(fused, tr, cfg)
-    # A person seen leading the robot round a corner leads it along the edges too: its path
+    # A person seen leading the robot round its corners leads it along the edges too: its path
     # is then trusted more (``led_blend_*``); a walked border keeps the midpoint.
-    if swings:
+    if len(swings) >= cfg.led_blend_min_corners:
         blend, full, weight = cfg.led_blend_m, cfg.led_blend_full_m, cfg.led_blend_weight
     else:
         blend, full, weight = cfg.blend_m, cfg.blend_full_m, 0.5
