@@ -353,6 +353,26 @@ def test_a_follower_standing_off_the_trail_that_turned_after_the_cube_is_not_a_l
     assert float(np.max(led[:, 0])) < 2.05
 
 
+def test_a_follower_standing_off_the_trail_as_the_cube_passes_on_a_loose_arc_is_not_a_led_corner() -> None:
+    """The robot stood 0.15 m off the trail and turned there wholly standing, while the cube's
+    distance from it went from 0.42 to 0.6 m: a person walking past a follower that cut inside
+    a corner (a slow walker, a zigzag), not one carrying the cube round it. Before, the far rule
+    took it for led (in the pace sweep a walked trial fell to 0.62 with two such turns). The
+    same turn with the cube at a steady 0.5 m (a guided corner after a short edge) is led."""
+    pivot = (1.85, 0.15)
+    trail, tt, track = _led_round(pivot, 72.0)
+    cfg = FusionConfig()
+    assert len(find_swings(trail, tt, track, cfg)) == 1
+    ang = np.linspace(0.05, math.radians(72.0), 20)
+    rad = np.linspace(0.42, 0.6, 20)
+    loose = trail.copy()
+    loose[51:71] = np.column_stack([pivot[0] + rad * np.cos(ang), pivot[1] + rad * np.sin(ang)])
+    ranges = np.hypot(loose[51:71, 0] - pivot[0], loose[51:71, 1] - pivot[1])
+    assert cfg.far_max_arc_ratio < np.percentile(ranges, 90) / np.percentile(ranges, 10) < cfg.max_arc_ratio
+    assert not find_swings(loose, tt, track, cfg)
+    assert len(find_swings(loose, tt, track, FusionConfig(far_max_arc_ratio=cfg.max_arc_ratio))) == 1
+
+
 def test_a_robot_turning_after_the_cube_as_the_recording_ends_is_not_a_led_corner() -> None:
     """A turn made standing, off the trail, with the cube going round the robot: as led, except
     that the recording ends with it, so the cube never leads the robot on along a next edge (the

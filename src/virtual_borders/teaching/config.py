@@ -113,7 +113,8 @@ class FusionConfig:
     ``still_speed_m_s`` (turning on the spot), where the robot stood within ``on_trail_m`` of the
     cube's trail (``far_on_trail_m`` for a turn made mostly standing), while the cube stayed
     within ``max_reach_m`` of it, on an arc (the 90th percentile of its distance from the robot
-    at most ``max_arc_ratio`` times the 10th), and its bearing turned by at least
+    at most ``max_arc_ratio`` times the 10th; ``far_max_arc_ratio`` for a pivot farther than
+    ``on_trail_m``), and its bearing turned by at least
     ``min_sweep_fraction`` of the robot's turn, and it came back towards the pivot by at most
     ``max_retreat_m`` before the turn (one who overshot the corner and came back), and after it
     drew at least ``min_lead_on_m`` farther from the pivot within ``search_m`` of trail (led on
@@ -138,6 +139,11 @@ class FusionConfig:
     # 0.13-0.2 m short of a walked corner and turned after the person, 35 %.
     far_on_trail_m: float = 0.2
     far_in_place_fraction: float = 0.4
+    # ... and when the cube went round it on a tight arc: guided corners with the pivot that far
+    # off kept the arc ratio (below) at 1.04-1.2 (34 of 35 in three seed sets; one 1.41). A
+    # follower that cut inside a walked corner, stood there and turned after the person
+    # walking past (a slow walker, a star's inner corner, a zigzag) drew 1.32-1.48.
+    far_max_arc_ratio: float = 1.3
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner

@@ -140,7 +140,11 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             and lead_on >= config.min_lead_on_m
         ) and (
             near <= config.on_trail_m
-            or (near <= config.far_on_trail_m and in_place >= config.far_in_place_fraction)
+            or (
+                near <= config.far_on_trail_m
+                and in_place >= config.far_in_place_fraction
+                and arc_ratio <= config.far_max_arc_ratio
+            )
         )
         round_it = reach <= config.max_reach_m and sweep >= config.min_sweep_fraction * robot_turn
         if led and round_it:
