@@ -173,7 +173,7 @@ class FusionConfig:
     # observation there (only its own localization error; the trail adds the heading error
     # times the cube's range, and the hand's). Then each point within ``led_blend_full_m`` of
     # the robot's path moves ``led_blend_weight`` of the way to it, tapering to nothing at
-    # ``led_blend_m``. A walked border has no led corner and keeps the midpoint: there the
+    # ``led_blend_m`` (0: off). A walked border has no led corner and keeps the midpoint: the
     # follower's lagging path is the worse one beyond a few centimetres. A person who leads,
     # leads round every corner (every guided recording of three seed sets had at least 4); one
     # led-looking turn in a walked recording is a follower that stalled at a corner (with one
