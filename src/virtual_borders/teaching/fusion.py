@@ -172,7 +172,7 @@ def fuse_border_path(
     fused = _cut_swings(p, swings, cfg) if swings else p.copy()
     fused = _end_where_the_robot_stopped(fused, tr, cfg)
     # A person seen leading the robot round its corners leads it along the edges too: its path
-    # is then trusted more (``led_blend_*``); a walked border keeps the midpoint.
+    # is then trusted more (``led_blend_*``); a walked border keeps the midpoint (weight 0.5).
     if len(swings) >= cfg.led_blend_min_corners:
         blend, full, weight = cfg.led_blend_m, cfg.led_blend_full_m, cfg.led_blend_weight
     else:
@@ -180,9 +180,7 @@ def fuse_border_path(
     return _blend_with_track(fused, tr[:, 1:3], blend, full, weight) if blend > 0 else fused
 
 
-def _blend_with_track(
-    path: FloatArray, track: FloatArray, blend_m: float, full_m: float = 0.0, weight: float = 0.5
-) -> FloatArray:
+def _blend_with_track(path: FloatArray, track: FloatArray, blend_m: float, full_m: float, weight: float) -> FloatArray:
     """Where the robot's path runs along the fused path, the two are two observations of one
     line: the cube's, with the person's hand wandering, and the robot's, which follows the cube
     with a lag that smooths that wander out; each carries the localization error of its own
