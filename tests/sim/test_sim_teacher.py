@@ -32,10 +32,11 @@ SQUARE = np.array([[2.0, 1.0], [3.2, 1.0], [3.2, 2.0], [2.0, 2.0]])
 
 
 def _follow(
-    teacher: Teacher, start: Pose2D, seconds: float, stop: float = 0.5
+    teacher: Teacher, start: Pose2D, seconds: float, stop: float = 0.5, seen_only: bool = False
 ) -> list[tuple[float, Pose2D, TeacherOutput]]:
     """A robot that turns towards the cube and drives to ``stop`` metres short of it; like the
-    teaching's controller in Keep Off, it backs away from a red cube nearer than 0.55 m."""
+    teaching's controller in Keep Off, it backs away from a red cube nearer than 0.55 m.
+    ``seen_only``: it reacts only to a cube inside the camera's view (``VIEW``)."""
     pose = start
     out = []
     dt = 1 / 15
@@ -44,6 +45,9 @@ def _follow(
         shown = teacher.update(t, pose)
         out.append((t, pose, shown))
         if shown.cube is None:
+            continue
+        at = np.array([shown.cube.x, shown.cube.y])
+        if seen_only and not np.allclose(VIEW.clamp(pose, at), at, atol=0.02):
             continue
         dx, dy = shown.cube.x - pose.x, shown.cube.y - pose.y
         bearing = wrap_angle(math.atan2(dy, dx) - pose.theta)
@@ -295,3 +299,20 @@ def test_style_is_validated_and_guide_is_the_default() -> None:
     assert TeacherConfig().style is TeacherStyle.GUIDE
     with pytest.raises(ConfigError, match=r"teacher\.style"):
         TeacherConfig(style="walk")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("style", [TeacherStyle.WALK, TeacherStyle.GUIDE])
+def test_at_a_start_by_a_wall_the_cube_is_swung_round_the_free_side(style: TeacherStyle) -> None:
+    """The start lies 0.3 m from a wall and the robot arrives there nearly facing away from the
+    first edge. The shorter way round the robot runs through the wall: held at the robot's side
+    by it, the cube never came into the robot's view and the two waited on each other until the
+    time limit (a strip along a wall, 2 of 6 trials). The person goes round the free side."""
+    def free_at(p: np.ndarray) -> bool:
+        return bool(p[1] > 0.7)
+
+    teacher = make_teacher(TeacherConfig(style=style), SQUARE, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                           np.random.default_rng(4), free_at=free_at)
+    log = _follow(teacher, Pose2D(3.0, 1.35, math.radians(200.0)), 150.0, seen_only=True)
+    assert [what.split(":")[0] for _, what in teacher.log] == ["record", "finish", "hold"]
+    cubes = np.array([[s.cube.x, s.cube.y] for _, _, s in log if s.cube is not None])
+    assert cubes[:, 1].min() > 0.7

@@ -699,6 +699,7 @@ class Teacher:
                 on_straight=lambda: self._begin_wait(t, TeacherPhase.RECORD),
                 min_turn_deg=_START_ALIGN_DEG,
                 centre=None if at_start else start,
+                either_way=True,
             )
         return desired
 
@@ -723,10 +724,14 @@ class Teacher:
         on_straight: Callable[[], None],
         min_turn_deg: float | None = None,
         centre: FloatArray | None = None,
+        either_way: bool = False,
     ) -> None:
         """Carry the cube around the robot (standing on the corner) from where it is to the
         direction ``e_out``, at the cube's present distance: the robot turns on the spot.
-        ``centre``: round that point instead of the robot."""
+        ``centre``: round that point instead of the robot. ``either_way``: there is no corner to
+        go round (the robot arrived at the start from anywhere), so where the shorter way round
+        passes through a wall or furniture and the other does not, the person goes the other
+        way."""
         assert self._pos is not None
         a_in = math.atan2(e_in[1], e_in[0])
         a_out = math.atan2(e_out[1], e_out[0])
@@ -746,7 +751,22 @@ class Teacher:
             a1 += 2 * math.pi
         elif turn < 0 and a1 > a0:
             a1 -= 2 * math.pi
+        if either_way and self._free_at is not None:
+            other = a1 - math.copysign(2 * math.pi, a1 - a0)
+            if not self._arc_standable(about, radius, a0, a1) and self._arc_standable(about, radius, a0, other):
+                # Held at the robot's side by the wall, the cube would never come into its view
+                # and the two would wait on each other for good (a start 0.3 m from a wall).
+                a1 = other
         self._swing = (about.copy(), radius, a0, a1)
+
+    def _arc_standable(self, centre: FloatArray, radius: float, a0: float, a1: float) -> bool:
+        """Whether the cube can be carried on the arc round ``centre`` from angle ``a0`` to
+        ``a1`` (rad): every 5 degrees of it is free floor."""
+        n = max(2, int(abs(a1 - a0) / math.radians(5.0)) + 1)
+        return all(
+            self._standable(centre + radius * np.array([math.cos(a), math.sin(a)]))
+            for a in np.linspace(a0, a1, n)
+        )
 
     def _swing_step(self, dt: float, robot: Pose2D, on_done: Callable[[], None]) -> FloatArray:
         assert self._swing is not None and self._pos is not None
