@@ -827,3 +827,27 @@ def test_taught_borders_are_not_obstacles_to_the_guard() -> None:
     # A reset to the next posterior keeps the physical map.
     s.reset(posterior)
     assert _drive_at_the_wall(s, iface) < 0.1
+
+
+def test_a_turn_made_barely_a_third_standing_with_the_cube_on_a_loose_arc_is_not_a_led_corner() -> None:
+    """The robot stood on the trail short of an acute walked corner and turned after the person
+    walking round it and back past it, a little over a third of the turn standing (the rest
+    creeping on), the cube's distance from it going from 0.42 to 0.6 m. Before, that read as led
+    and the fused path cut from the robot's spot to the far edge: a walked triangle lost its
+    49-degree corner (region IoU 0.77). The same turn with the cube at a steady 0.5 m, or made
+    standing throughout, is led."""
+    pivot = (1.85, 0.0)  # on the trail
+    cfg = FusionConfig()
+    trail, tt, track = _led_round(pivot, 88.0, creep_m_s=0.05, standing_s=1.5)
+    swings = find_swings(trail, tt, track, cfg)
+    assert len(swings) == 1  # a tight arc: led
+    assert float(np.hypot(*(swings[0].pivot - np.array(pivot)))) < cfg.on_trail_m
+    ang = np.linspace(0.05, math.radians(88.0), 20)
+    rad = np.linspace(0.42, 0.6, 20)
+    loose = trail.copy()
+    loose[51:71] = np.column_stack([pivot[0] + rad * np.cos(ang), pivot[1] + rad * np.sin(ang)])
+    assert not find_swings(loose, tt, track, cfg)
+    # Without the rule (the loose-arc limit as high as the general one) it was led.
+    assert len(find_swings(loose, tt, track, FusionConfig(far_max_arc_ratio=cfg.max_arc_ratio))) == 1
+    # Standing through the whole turn, the loose arc still reads as led.
+    assert len(find_swings(loose, tt, _led_round(pivot, 88.0)[2], cfg)) == 1

@@ -114,7 +114,8 @@ class FusionConfig:
     cube's trail (``far_on_trail_m`` for a turn made mostly standing), while the cube stayed
     within ``max_reach_m`` of it, on an arc (the 90th percentile of its distance from the robot
     at most ``max_arc_ratio`` times the 10th; ``far_max_arc_ratio`` for a pivot farther than
-    ``on_trail_m``), and its bearing turned by at least
+    ``on_trail_m`` or a turn made less than ``far_in_place_fraction`` standing), and its bearing
+    turned by at least
     ``min_sweep_fraction`` of the robot's turn, and it came back towards the pivot by at most
     ``max_retreat_m`` before the turn (one who overshot the corner and came back), and after it
     drew at least ``min_lead_on_m`` farther from the pivot within ``search_m`` of trail (led on
@@ -143,6 +144,10 @@ class FusionConfig:
     # off kept the arc ratio (below) at 1.04-1.2 (34 of 35 in three seed sets; one 1.41). A
     # follower that cut inside a walked corner, stood there and turned after the person
     # walking past (a slow walker, a star's inner corner, a zigzag) drew 1.32-1.48.
+    # A turn on the trail made less than ``far_in_place_fraction`` standing needs the tight arc
+    # too: of 1233 guided corners (three seed sets and the borders outside the evaluation's
+    # shapes) the 30 made below 0.4 standing drew at most 1.33 (2 above 1.3); a follower that
+    # stopped short of a walked triangle's 49-degree corner, 0.33 standing, drew 1.48.
     far_max_arc_ratio: float = 1.3
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5

@@ -17,7 +17,9 @@ corner *turned on the spot at a place the cube itself had passed*, while the cub
 it on an arc (its distance from the robot kept within ``max_arc_ratio``): most of its turn was
 made standing (``min_in_place_fraction`` of it below ``still_speed_m_s``) within ``on_trail_m``
 of the trail, or up to ``far_on_trail_m`` off it when it stood through ``far_in_place_fraction``
-of the turn (a guided corner after an edge shorter than the swing's radius).
+of the turn (a guided corner after an edge shorter than the swing's radius). Either evidence
+that is weak on its own (less than ``far_in_place_fraction`` standing, or the pivot off the
+trail) needs the cube on a tight arc (``far_max_arc_ratio``).
 A robot chasing a person who walks the line turns as it drives and cuts inside the corner, away
 from the trail; one that stopped short of a walked corner turns after the person off the trail.
 
@@ -139,7 +141,13 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             and retreat <= config.max_retreat_m
             and lead_on >= config.min_lead_on_m
         ) and (
-            near <= config.on_trail_m
+            # Turned barely a third standing, the cube must have kept its distance too: a
+            # follower that stopped short of an acute walked corner turns after the person
+            # walking round it and back past it, the cube's distance changing as it goes.
+            (
+                near <= config.on_trail_m
+                and (in_place >= config.far_in_place_fraction or arc_ratio <= config.far_max_arc_ratio)
+            )
             or (
                 near <= config.far_on_trail_m
                 and in_place >= config.far_in_place_fraction
