@@ -51,6 +51,36 @@ def check_common(kind: str, border_id: str, value: Any, enabled: Any, label: Any
         raise BorderError(f"{who} label: expected a string, got {label!r}")
 
 
+_B = TypeVar("_B", bound="BorderFields")
+
+
+@dataclass(frozen=True, eq=False, kw_only=True)
+class BorderFields:
+    """The fields every border kind has, after its own (by keyword only): ``value`` the
+    occupancy written into the kept-off cells (100 = lethal); ``created`` seconds since the epoch
+    (given by the caller, the core reads no clock); ``source`` a free label such as "markers" or
+    "cli"; ``meta`` free data; ``enabled`` (a disabled border stays in the registry but keeps
+    nothing off); ``label`` a name for people."""
+
+    kind: ClassVar[str]
+    value: int = OCCUPIED
+    id: str = ""
+    created: float = 0.0
+    source: str = ""
+    meta: dict[str, Any] = field(default_factory=dict)
+    enabled: bool = True
+    label: str = ""
+
+    def _check_fields(self, kind: str) -> None:
+        """Check the common fields (``check_common``) and normalise ``value`` to an int."""
+        check_common(kind, self.id, self.value, self.enabled, self.label)
+        object.__setattr__(self, "value", int(self.value))
+
+    def replace(self: _B, **changes: Any) -> _B:
+        """A copy with some fields changed, checked again (``replaced``)."""
+        return replaced(self, changes)
+
+
 class KeepOffSide(Enum):
     """Which side of the border the robot keeps off: a keep-off area or a working area."""
 
@@ -59,25 +89,15 @@ class KeepOffSide(Enum):
 
 
 @dataclass(frozen=True, eq=False)
-class Border:
+class Border(BorderFields):
     """One taught virtual border.
 
     ``polygon`` (N, 2) metres in the map frame, implicitly closed; ``seed`` (2,) the keep-off point P;
-    ``value`` the occupancy written into the kept-off cells (100 = lethal); ``created`` seconds since
-    the epoch (given by the caller, the core reads no clock); ``source`` a free label such as
-    "markers" or "cli".
+    and the common fields (``BorderFields``).
     """
 
     polygon: FloatArray
     seed: FloatArray
-    value: int = OCCUPIED
-    id: str = ""
-    created: float = 0.0
-    source: str = ""
-    meta: dict[str, Any] = field(default_factory=dict)
-    # A disabled border stays in the registry but keeps nothing off (fusion skips it).
-    enabled: bool = True
-    label: str = ""
 
     # The registry's name of this border kind (see core/kinds.py).
     kind: ClassVar[str] = "polygon"
@@ -108,12 +128,11 @@ class Border:
             if crossing:
                 raise BorderError(f"{name} polygon: {_crossing_text(crossing[0])}; expected a simple polygon")
             raise BorderError(f"{name} polygon: expected a non-zero area, got {area:.3g} m²")
-        check_common("border", self.id, self.value, self.enabled, self.label)
+        self._check_fields("border")
         poly.flags.writeable = False
         seed.flags.writeable = False
         object.__setattr__(self, "polygon", poly)
         object.__setattr__(self, "seed", seed)
-        object.__setattr__(self, "value", int(self.value))
         inside = point_in_polygon(seed, poly)
         object.__setattr__(self, "_side", KeepOffSide.INSIDE if inside else KeepOffSide.OUTSIDE)
 
@@ -131,9 +150,6 @@ class Border:
     @property
     def area(self) -> float:
         return abs(signed_area(self.polygon))
-
-    def replace(self, **changes: Any) -> Border:
-        return replaced(self, changes)
 
     @classmethod
     def with_side(

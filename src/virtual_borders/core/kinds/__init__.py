@@ -10,40 +10,19 @@ the ROS markers and the web page dispatch through ``spec_of``; a new kind is one
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import BorderError
+from ..border import BorderFields
 from ..geometry import FloatArray
 from ..grid import OccupancyGrid
 
-
-@runtime_checkable
-class TaughtBorder(Protocol):
-    """What every border kind has in common (the registry's and the workspace's view of it)."""
-
-    kind: ClassVar[str]
-
-    @property
-    def id(self) -> str: ...
-    @property
-    def value(self) -> int: ...
-    @property
-    def created(self) -> float: ...
-    @property
-    def source(self) -> str: ...
-    @property
-    def meta(self) -> dict[str, Any]: ...
-    @property
-    def enabled(self) -> bool: ...
-    @property
-    def label(self) -> str: ...
-
-    def replace(self, **changes: Any) -> Any:
-        """A copy with some fields changed (same kind)."""
-        ...
+# What every border kind has in common (the registry's and the workspace's view of it): each
+# kind's model subclasses ``BorderFields``.
+TaughtBorder = BorderFields
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,16 +13,16 @@ cannot stop the cube exactly on a wall. The stored ``polyline`` is the extended 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
-from ..border import check_common, replaced
+from ..border import BorderFields
 from ..geometry import FloatArray, perimeter
-from ..grid import OCCUPIED, OccupancyGrid
+from ..grid import OccupancyGrid
 from ..lines import Extension, extend_ends, split_region
 from . import Drawing
 from .common import (
@@ -37,7 +37,7 @@ from .common import (
 
 
 @dataclass(frozen=True, eq=False)
-class Split:
+class Split(BorderFields):
     """A line splitting a room. ``polyline`` (N >= 2, 2) metres, map frame (ends already extended),
     ``seed`` (2,) a point on the side to keep off; ``extend_max_m``/``extension`` as for a wall."""
 
@@ -45,13 +45,6 @@ class Split:
     seed: FloatArray
     extend_max_m: float | None = None
     extension: Extension | None = None
-    value: int = OCCUPIED
-    id: str = ""
-    created: float = 0.0
-    source: str = ""
-    meta: dict[str, Any] = field(default_factory=dict)
-    enabled: bool = True
-    label: str = ""
 
     kind: ClassVar[str] = "split"
 
@@ -61,8 +54,7 @@ class Split:
         object.__setattr__(self, "seed", frozen_point(self.seed, f"{who} seed"))
         if (self.extend_max_m is None) != (self.extension is None):
             raise BorderError(f"{who} extension: give both the maximum and the result, or neither")
-        check_common("split", self.id, self.value, self.enabled, self.label)
-        object.__setattr__(self, "value", int(self.value))
+        self._check_fields("split")
 
     @property
     def drawn(self) -> FloatArray:
@@ -86,8 +78,6 @@ class Split:
                             f"{self.extend_max_m:g} m)")
             raise BorderError(f"{exc}{hint}") from None
 
-    def replace(self, **changes: Any) -> Split:
-        return replaced(self, changes)
 
 
 def make_split(

@@ -10,16 +10,16 @@ wall where the person saw it even if the prior is re-mapped.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ...errors import BorderError
-from ..border import check_common, replaced
+from ..border import BorderFields
 from ..geometry import FloatArray, perimeter
-from ..grid import OCCUPIED, OccupancyGrid
+from ..grid import OccupancyGrid
 from ..lines import Extension, extend_ends, wall_cells, wall_index_chunks
 from . import Drawing
 from .common import (
@@ -34,7 +34,7 @@ DEFAULT_WALL_WIDTH_M = 0.1
 
 
 @dataclass(frozen=True, eq=False)
-class Wall:
+class Wall(BorderFields):
     """A virtual wall. ``polyline`` (N >= 2, 2) metres, map frame (ends already extended);
     ``width`` metres; ``extend_max_m`` the extension asked for (None: none) and ``extension`` what
     it found per end (None for an end that found no occupied cell)."""
@@ -43,13 +43,6 @@ class Wall:
     width: float = DEFAULT_WALL_WIDTH_M
     extend_max_m: float | None = None
     extension: Extension | None = None
-    value: int = OCCUPIED
-    id: str = ""
-    created: float = 0.0
-    source: str = ""
-    meta: dict[str, Any] = field(default_factory=dict)
-    enabled: bool = True
-    label: str = ""
 
     kind: ClassVar[str] = "wall"
 
@@ -62,8 +55,7 @@ class Wall:
         object.__setattr__(self, "width", float(w))
         if (self.extend_max_m is None) != (self.extension is None):
             raise BorderError(f"{who} extension: give both the maximum and the result, or neither")
-        check_common("wall", self.id, self.value, self.enabled, self.label)
-        object.__setattr__(self, "value", int(self.value))
+        self._check_fields("wall")
 
     @property
     def drawn(self) -> FloatArray:
@@ -74,8 +66,6 @@ class Wall:
     def length(self) -> float:
         return perimeter(self.polyline, closed=False)
 
-    def replace(self, **changes: Any) -> Wall:
-        return replaced(self, changes)
 
 
 def make_wall(

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 from typing import Any, ClassVar
 
@@ -23,9 +23,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...errors import BorderError
-from ..border import MIN_AREA_M2, check_common, replaced
+from ..border import MIN_AREA_M2, BorderFields
 from ..geometry import FloatArray, distinct_vertices, perimeter, signed_area
-from ..grid import OCCUPIED, OccupancyGrid
+from ..grid import OccupancyGrid
 from ..raster import rasterize, rasterize_window
 from . import Drawing, TaughtBorder
 from .common import frozen_points
@@ -65,19 +65,12 @@ class SpeedLimit:
 
 
 @dataclass(frozen=True, eq=False)
-class Zone:
+class Zone(BorderFields):
     """A speed zone: ``polygon`` (N >= 3, 2) metres, map frame, implicitly closed, and its
     ``limit``. ``value`` is kept for the common border fields but unused (a zone keeps nothing off)."""
 
     polygon: FloatArray
     limit: SpeedLimit
-    value: int = OCCUPIED
-    id: str = ""
-    created: float = 0.0
-    source: str = ""
-    meta: dict[str, Any] = field(default_factory=dict)
-    enabled: bool = True
-    label: str = ""
 
     kind: ClassVar[str] = "zone"
 
@@ -90,8 +83,7 @@ class Zone:
         object.__setattr__(self, "polygon", poly)
         if not isinstance(self.limit, SpeedLimit):
             raise BorderError(f"{who} limit: expected a SpeedLimit such as 30% or 0.3m/s, got {self.limit!r}")
-        check_common("zone", self.id, self.value, self.enabled, self.label)
-        object.__setattr__(self, "value", int(self.value))
+        self._check_fields("zone")
 
     @property
     def length(self) -> float:
@@ -105,8 +97,6 @@ class Zone:
         """The zone's cells on ``grid`` (centres inside the polygon)."""
         return rasterize(self.polygon, grid)
 
-    def replace(self, **changes: Any) -> Zone:
-        return replaced(self, changes)
 
 
 def speed_zones(grid: OccupancyGrid, borders: Iterable[TaughtBorder]) -> list[tuple[NDArray[np.bool_], SpeedLimit]]:
