@@ -851,3 +851,23 @@ def test_a_turn_made_barely_a_third_standing_with_the_cube_on_a_loose_arc_is_not
     assert len(find_swings(loose, tt, track, FusionConfig(far_max_arc_ratio=cfg.max_arc_ratio))) == 1
     # Standing through the whole turn, the loose arc still reads as led.
     assert len(find_swings(loose, tt, _led_round(pivot, 88.0)[2], cfg)) == 1
+
+
+def test_a_turn_after_a_cube_that_was_never_held_still_is_not_a_led_corner() -> None:
+    """A person leading the robot holds the cube past the corner until the robot stands there,
+    then swings it round. One walking the line walks on at pace: a follower standing at a walked
+    star's inner corner turned after the person going out round the tip (0.42-0.5 of it
+    standing, on the trail, the cube at 0.42-0.65 m), that read as led and the tip was cut off
+    (region IoU 0.64-0.70). The same corner with the cube carried at 0.24 m/s right into the
+    swing is not led; held still before it (``_led_round``), it is."""
+    pivot = (1.85, 0.0)
+    trail, tt, track = _led_round(pivot, 88.0)
+    cfg = FusionConfig()
+    assert len(find_swings(trail, tt, track, cfg)) == 1
+    walked = tt.copy()
+    n1 = 51
+    walked[:n1] = tt[n1] - (n1 - np.arange(n1)) * 0.2  # 0.047 m every 0.2 s up to the swing
+    assert not find_swings(trail, walked, track, cfg)
+    assert len(find_swings(trail, walked, track, FusionConfig(max_held_travel_m=1.0))) == 1
+    with pytest.raises(ConfigError, match="held_window_s"):
+        FusionConfig(held_window_s=0.0)

@@ -23,6 +23,10 @@ trail) needs the cube on a tight arc (``far_max_arc_ratio``).
 A robot chasing a person who walks the line turns as it drives and cuts inside the corner, away
 from the trail; one that stopped short of a walked corner turns after the person off the trail.
 
+The cube was held there before: a person leading holds it past the corner until the robot
+stands on it, then swings it (it moved at most ``max_held_travel_m`` in the ``held_window_s``
+before the turn); a person walking the line walks on at pace.
+
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
 pivot, to the first trail point after the turn and the cube's arc round the pivot. The held cube
@@ -128,6 +132,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             if len(rel) >= 3 else math.inf
         )
         robot_turn = float(abs(th[hi] - th[lo]))
+        held = _travel_before(trail, trail_t, first, config.held_window_s)
         retreat = _retreat(trail, first, pivot, config.search_m)
         lead_on = _lead_on(trail, last, pivot, config.search_m)
         # Of the turn, the part made standing (a follower that cuts a corner turns as it drives).
@@ -140,6 +145,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             and arc_ratio <= config.max_arc_ratio
             and retreat <= config.max_retreat_m
             and lead_on >= config.min_lead_on_m
+            and held <= config.max_held_travel_m
         ) and (
             # Turned barely a third standing, the cube must have kept its distance too: a
             # follower that stopped short of an acute walked corner turns after the person
@@ -229,6 +235,12 @@ def _retreat(trail: FloatArray, first: int, pivot: FloatArray, search_m: float) 
     dist = np.hypot(*(trail[lo : first + 1] - pivot).T)
     passed = int(np.argmin(dist))
     return float(np.max(dist[passed:]) - dist[-1])
+
+
+def _travel_before(trail: FloatArray, trail_t: FloatArray, first: int, window_s: float) -> float:
+    """How far (m) the cube travelled in the ``window_s`` before trail index ``first``."""
+    lo = int(np.searchsorted(trail_t, trail_t[first] - window_s))
+    return float(np.sum(np.hypot(*np.diff(trail[lo : first + 1], axis=0).T)))
 
 
 def _lead_on(trail: FloatArray, last: int, pivot: FloatArray, search_m: float) -> float:
