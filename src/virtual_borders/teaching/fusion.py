@@ -44,8 +44,9 @@ robot along the edges too and its path is trusted more (``led_blend_weight`` of 
 
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
-spot at a corner of a walked line is read as led there, so that corner is where it stood (within
-``on_trail_m`` of the trail, or ``far_on_trail_m``, so the error is at most that).
+spot at a corner of a walked line, after a person walking slower than ``max_held_travel_m`` in
+``held_window_s``, is read as led there, so that corner is where it stood (within ``on_trail_m``
+of the trail, or ``far_on_trail_m``, but at an acute corner well short of it).
 """
 
 from __future__ import annotations
