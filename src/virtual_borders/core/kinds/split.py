@@ -79,7 +79,6 @@ class Split(BorderFields):
             raise BorderError(f"{exc}{hint}") from None
 
 
-
 def make_split(
     grid: OccupancyGrid,
     polyline: ArrayLike,

@@ -67,7 +67,6 @@ class Wall(BorderFields):
         return perimeter(self.polyline, closed=False)
 
 
-
 def make_wall(
     grid: OccupancyGrid,
     polyline: ArrayLike,

@@ -98,7 +98,6 @@ class Zone(BorderFields):
         return rasterize(self.polygon, grid)
 
 
-
 def speed_zones(grid: OccupancyGrid, borders: Iterable[TaughtBorder]) -> list[tuple[NDArray[np.bool_], SpeedLimit]]:
     """(cells, limit) of every enabled zone among ``borders``, oldest first: the input of
     ``io.speedmask.speed_mask``."""
