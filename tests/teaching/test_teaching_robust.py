@@ -20,7 +20,7 @@ from virtual_borders.teaching.config import BorderSource, ControllerConfig, Fusi
 from virtual_borders.teaching.controller import VelocityCommand
 from virtual_borders.teaching.events import ACTIVE_STATES, Event, EventKind, OutcomeKind, TeachingState
 from virtual_borders.teaching.extraction import extract_polygon, remove_small_loops
-from virtual_borders.teaching.fusion import find_swings, fuse_border_path
+from virtual_borders.teaching.fusion import _travel_before, find_swings, fuse_border_path
 from virtual_borders.teaching.safety import ObstacleGuard
 from virtual_borders.teaching.session import TeachingSession
 
@@ -868,6 +868,25 @@ def test_a_turn_after_a_cube_that_was_never_held_still_is_not_a_led_corner() -> 
     n1 = 51
     walked[:n1] = tt[n1] - (n1 - np.arange(n1)) * 0.2  # 0.047 m every 0.2 s up to the swing
     assert not find_swings(trail, walked, track, cfg)
-    assert len(find_swings(trail, walked, track, FusionConfig(max_held_travel_m=1.0))) == 1
+    assert len(find_swings(trail, walked, track, FusionConfig(max_held_travel_m=1.0, max_held_pace_fraction=10.0))) == 1
     with pytest.raises(ConfigError, match="held_window_s"):
         FusionConfig(held_window_s=0.0)
+
+
+def test_a_turn_after_a_slow_walker_who_walked_on_into_it_is_not_a_led_corner() -> None:
+    """A walker at 0.1 m/s covers only 0.15 m in the 1.5 s before the robot turns after them,
+    below ``max_held_travel_m``: the walked star at that pace lost its tips again (0.57-0.66).
+    Measured against the recording's own pace the cube was not held: the turn is not led. The
+    same slow recording with the cube held still before the swing is led."""
+    pivot = (1.85, 0.0)
+    trail, tt, track = _led_round(pivot, 88.0)
+    cfg = FusionConfig()
+    n1 = 51
+    slow = tt.copy()
+    slow[:n1] = tt[n1] - 0.2 - (n1 - 1 - np.arange(n1)) * 0.45  # 0.047 m every 0.45 s into the swing
+    assert _travel_before(trail, slow, 53, cfg.held_window_s) < cfg.max_held_travel_m
+    assert not find_swings(trail, slow, track, cfg)
+    assert len(find_swings(trail, slow, track, FusionConfig(max_held_pace_fraction=10.0))) == 1
+    held = slow.copy()
+    held[:n1] -= 2.0  # the walker stopped past the corner 2 s before the swing
+    assert len(find_swings(trail, held, track, cfg)) == 1

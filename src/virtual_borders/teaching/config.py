@@ -118,7 +118,8 @@ class FusionConfig:
     turned by at least
     ``min_sweep_fraction`` of the robot's turn, and it came back towards the pivot by at most
     ``max_retreat_m`` before the turn (one who overshot the corner and came back) and moved at
-    most ``max_held_travel_m`` in the ``held_window_s`` before it (held past the corner until
+    most ``max_held_travel_m``, and ``max_held_pace_fraction`` of its distance at the
+    recording's median speed, in the ``held_window_s`` before it (held past the corner until
     the robot stood there), and after it
     drew at least ``min_lead_on_m`` farther from the pivot within ``search_m`` of trail (led on
     along the next edge). The cut-off
@@ -157,9 +158,15 @@ class FusionConfig:
     # borders outside the evaluation's shapes; median 0.11 m; the window takes in the swing's
     # first steps). One who walks the line walks on at pace (0.2 m/s: 0.30-0.35 m in 1.5 s):
     # a follower standing at a walked star's inner corner turned after the person walking out
-    # round the tip, and that read as led and cut the tip off.
+    # round the tip, and that read as led and cut the tip off. A slow walker moves less than
+    # that, so the cube must also have moved less than ``max_held_pace_fraction`` of what it
+    # covers at the recording's typical pace (its median speed) in that time: guided corners
+    # 0-0.70 of it (median 0.33), followers' led-looking turns 0.92-1.05. Walked at 0.1 m/s,
+    # seven borders outside the evaluation (a star, triangle, kite, zigzag, trapezoid, L and
+    # pentagon; 21 trials) went 0.838 -> 0.895 in the mean, none lower.
     held_window_s: float = 1.5
     max_held_travel_m: float = 0.26
+    max_held_pace_fraction: float = 0.8
     max_reach_m: float = 1.2
     min_sweep_fraction: float = 0.5
     # Led corners in simulation keep the ratio at 1.1-1.2; a person walking on round a corner

@@ -24,8 +24,9 @@ A robot chasing a person who walks the line turns as it drives and cuts inside t
 from the trail; one that stopped short of a walked corner turns after the person off the trail.
 
 The cube was held there before: a person leading holds it past the corner until the robot
-stands on it, then swings it (it moved at most ``max_held_travel_m`` in the ``held_window_s``
-before the turn); a person walking the line walks on at pace.
+stands on it, then swings it (in the ``held_window_s`` before the turn it moved at most
+``max_held_travel_m``, and at most ``max_held_pace_fraction`` of what it covers in that time at
+the recording's median speed); a person walking the line walks on at their pace.
 
 So the fused path is the trail, except at each such corner (``find_swings``): from the trail
 point nearest the pivot before the turn (within ``search_m`` back along the trail), through the
@@ -44,9 +45,9 @@ robot along the edges too and its path is trusted more (``led_blend_weight`` of 
 
 Limits (docs/teaching.md): a person who swings the cube round a robot that keeps driving is read
 as walking, so that corner comes from the trail (a lobe); a robot that stalls and turns on the
-spot at a corner of a walked line, after a person walking slower than ``max_held_travel_m`` in
-``held_window_s``, is read as led there, so that corner is where it stood (within ``on_trail_m``
-of the trail, or ``far_on_trail_m``, but at an acute corner well short of it).
+spot at a corner of a walked line, after a person who slowed down or stopped just before it,
+is read as led there, so that corner is where it stood (within ``on_trail_m`` of the trail, or
+``far_on_trail_m``, but at an acute corner well short of it).
 """
 
 from __future__ import annotations
@@ -86,6 +87,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
     turn = th[ahead] - th
     turning = np.abs(turn) >= config.min_turn_rad
     swings: list[Swing] = []
+    pace = _pace(trail, trail_t)
     i, m = 0, len(t)
     while i < m:
         if not turning[i]:
@@ -147,6 +149,7 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
             and retreat <= config.max_retreat_m
             and lead_on >= config.min_lead_on_m
             and held <= config.max_held_travel_m
+            and held <= config.max_held_pace_fraction * pace * config.held_window_s
         ) and (
             # Turned barely a third standing, the cube must have kept its distance too: a
             # follower that stopped short of an acute walked corner turns after the person
@@ -236,6 +239,16 @@ def _retreat(trail: FloatArray, first: int, pivot: FloatArray, search_m: float) 
     dist = np.hypot(*(trail[lo : first + 1] - pivot).T)
     passed = int(np.argmin(dist))
     return float(np.max(dist[passed:]) - dist[-1])
+
+
+def _pace(trail: FloatArray, trail_t: FloatArray) -> float:
+    """The cube's typical speed (m/s) while recording: the median over the trail's steps that
+    follow each other within half a second (a hidden cube's gaps left out)."""
+    dt = np.diff(trail_t)
+    ok = (dt > 0) & (dt < 0.5)
+    if not ok.any():
+        return math.inf
+    return float(np.median(np.hypot(*np.diff(trail, axis=0).T)[ok] / dt[ok]))
 
 
 def _travel_before(trail: FloatArray, trail_t: FloatArray, first: int, window_s: float) -> float:
