@@ -884,9 +884,10 @@ def test_a_turn_after_a_slow_walker_who_walked_on_into_it_is_not_a_led_corner() 
     n1 = 51
     slow = tt.copy()
     slow[:n1] = tt[n1] - 0.2 - (n1 - 1 - np.arange(n1)) * 0.45  # 0.047 m every 0.45 s into the swing
-    assert _travel_before(trail, slow, 53, cfg.held_window_s) < cfg.max_held_travel_m
+    without = find_swings(trail, slow, track, FusionConfig(max_held_pace_fraction=10.0))
+    assert len(without) == 1  # led by every other rule, the fixed travel bound included
+    assert _travel_before(trail, slow, without[0].first, cfg.held_window_s) < cfg.max_held_travel_m
     assert not find_swings(trail, slow, track, cfg)
-    assert len(find_swings(trail, slow, track, FusionConfig(max_held_pace_fraction=10.0))) == 1
     held = slow.copy()
     held[:n1] -= 2.0  # the walker stopped past the corner 2 s before the swing
     assert len(find_swings(trail, held, track, cfg)) == 1

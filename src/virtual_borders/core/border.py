@@ -6,7 +6,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import TYPE_CHECKING, Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -26,29 +26,6 @@ from .grid import OCCUPIED, OccupancyGrid
 
 # Areas below this are a recording that never left the spot, not a border (m²).
 MIN_AREA_M2 = 1e-6
-
-
-if TYPE_CHECKING:
-    from _typeshed import DataclassInstance
-
-    _Kind = TypeVar("_Kind", bound=DataclassInstance)
-
-
-def replaced(border: _Kind, changes: dict[str, Any]) -> _Kind:
-    """A copy of ``border`` (any kind: a frozen dataclass with ``meta``) with ``changes``, checked
-    again like a new one; the copy's ``meta`` is its own, not shared with the original."""
-    return dataclasses.replace(border, **{"meta": dict(getattr(border, "meta", {})), **changes})
-
-
-def check_common(kind: str, border_id: str, value: Any, enabled: Any, label: Any) -> None:
-    """The fields every border kind has, checked one way for all of them."""
-    who = f"{kind} {border_id or '?'}"
-    if isinstance(value, (bool, np.bool_)) or not (isinstance(value, (int, np.integer)) and 1 <= int(value) <= 100):
-        raise BorderError(f"{who} value: expected an integer in 1..100, got {show(value)}")
-    if not isinstance(enabled, bool):
-        raise BorderError(f"{who} enabled: expected true or false, got {enabled!r}")
-    if not isinstance(label, str):
-        raise BorderError(f"{who} label: expected a string, got {label!r}")
 
 
 _B = TypeVar("_B", bound="BorderFields")
@@ -72,13 +49,21 @@ class BorderFields:
     label: str = ""
 
     def _check_fields(self, kind: str) -> None:
-        """Check the common fields (``check_common``) and normalise ``value`` to an int."""
-        check_common(kind, self.id, self.value, self.enabled, self.label)
-        object.__setattr__(self, "value", int(self.value))
+        """Check the common fields, one way for every kind, and normalise ``value`` to an int."""
+        who = f"{kind} {self.id or '?'}"
+        value = self.value
+        if isinstance(value, (bool, np.bool_)) or not (isinstance(value, (int, np.integer)) and 1 <= int(value) <= 100):
+            raise BorderError(f"{who} value: expected an integer in 1..100, got {show(value)}")
+        if not isinstance(self.enabled, bool):
+            raise BorderError(f"{who} enabled: expected true or false, got {self.enabled!r}")
+        if not isinstance(self.label, str):
+            raise BorderError(f"{who} label: expected a string, got {self.label!r}")
+        object.__setattr__(self, "value", int(value))
 
     def replace(self: _B, **changes: Any) -> _B:
-        """A copy with some fields changed, checked again (``replaced``)."""
-        return replaced(self, changes)
+        """A copy with some fields changed, checked again like a new one; the copy's ``meta`` is
+        its own, not shared with the original."""
+        return dataclasses.replace(self, **{"meta": dict(self.meta), **changes})
 
 
 class KeepOffSide(Enum):

@@ -87,7 +87,10 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
     turn = th[ahead] - th
     turning = np.abs(turn) >= config.min_turn_rad
     swings: list[Swing] = []
-    pace = _pace(trail, trail_t)
+    # Held before the turn: it moved less than this in ``held_window_s`` (a fixed bound, and a
+    # share of what the cube covers at this recording's own pace, so a slow walker is told too).
+    at_pace = _pace(trail, trail_t) * config.held_window_s
+    held_max = min(config.max_held_travel_m, config.max_held_pace_fraction * at_pace)
     i, m = 0, len(t)
     while i < m:
         if not turning[i]:
@@ -143,26 +146,21 @@ def find_swings(trail: FloatArray, trail_t: FloatArray, track: FloatArray, confi
         dth = np.abs(np.diff(th[lo : hi + 1]))
         standing = ds / np.maximum(np.diff(t[lo : hi + 1]), 1e-6) < config.still_speed_m_s
         in_place = float(np.sum(dth[standing])) / max(float(np.sum(dth)), 1e-12)
+        mostly_standing = in_place >= config.far_in_place_fraction
+        tight_arc = arc_ratio <= config.far_max_arc_ratio
         led = (
             in_place >= config.min_in_place_fraction
             and arc_ratio <= config.max_arc_ratio
             and retreat <= config.max_retreat_m
             and lead_on >= config.min_lead_on_m
-            and held <= config.max_held_travel_m
-            and held <= config.max_held_pace_fraction * pace * config.held_window_s
+            and held <= held_max
         ) and (
-            # Turned barely a third standing, the cube must have kept its distance too: a
-            # follower that stopped short of an acute walked corner turns after the person
-            # walking round it and back past it, the cube's distance changing as it goes.
-            (
-                near <= config.on_trail_m
-                and (in_place >= config.far_in_place_fraction or arc_ratio <= config.far_max_arc_ratio)
-            )
-            or (
-                near <= config.far_on_trail_m
-                and in_place >= config.far_in_place_fraction
-                and arc_ratio <= config.far_max_arc_ratio
-            )
+            # Each of these is weak evidence alone: a pivot off the trail, a turn made barely a
+            # third standing, a loose arc (a follower that stopped short of a walked corner turns
+            # after the person walking round it, the cube's distance changing as it goes).
+            # Off the trail both others must be strong; on it, one of them.
+            (near <= config.on_trail_m and (mostly_standing or tight_arc))
+            or (near <= config.far_on_trail_m and mostly_standing and tight_arc)
         )
         round_it = reach <= config.max_reach_m and sweep >= config.min_sweep_fraction * robot_turn
         if led and round_it:
