@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -66,3 +67,16 @@ def test_stale_localization_is_not_recorded() -> None:
     assert compose_stamped(stale, StampedPose(Pose2D(1.0, 0.0), 5.0), max_age_s=1.0) is None
     assert not rec.add_transforms(stale, StampedPose(Pose2D(1.0, 0.0), 5.0))
     assert len(rec) == 0
+
+
+def test_newest_first_walks_back_along_the_trail_by_length_and_spacing() -> None:
+    trail = PointTrail(0.0)
+    for k in range(101):  # 1 m along x, a point every centimetre
+        trail.add(float(k), (0.01 * k, 0.0))
+    back = trail.newest_first(0.5, 0.1)
+    assert back[0] == (1.0, 0.0)  # the newest first
+    xs = [p[0] for p in back]
+    assert all(a > b for a, b in itertools.pairwise(xs))
+    assert min(xs) >= 0.5 - 1e-9  # no farther back than half a metre of trail
+    assert all(a - b >= 0.1 - 1e-9 for a, b in itertools.pairwise(xs))
+    assert len(back) == 6

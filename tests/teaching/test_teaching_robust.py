@@ -3,6 +3,7 @@ jumps are states, and the robot leaves the border it taught."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import re
@@ -530,6 +531,57 @@ def test_robot_stops_short_of_a_mapped_obstacle_the_target_leads_it_past() -> No
     assert closest >= keep - 0.01  # never closer than the disc plus margin
     assert closest < keep + 0.15  # but it did come up to the wall
     assert s.state is TeachingState.START
+
+
+def _follow_round_a_pillar(config: TeachingConfig) -> tuple[list[Pose2D], OccupancyGrid]:
+    """A person walks east along y = 1 to (2.6, 1) and on north along x = 2.6, keeping 0.8 m
+    ahead of the robot (waiting while it lags); a pillar stands inside the corner at
+    x 2.0..2.3, y 1.35..1.65. Chasing the cube straight, the robot cuts the corner towards the
+    pillar, and the guard stops it."""
+    data = np.zeros((160, 160), dtype=np.int8)  # 4 m x 4 m at 0.025 m
+    data[54:66, 80:92] = OCCUPIED
+    grid = OccupancyGrid(data, 0.025)
+    line = np.array([[1.2, 1.0], [2.6, 1.0], [2.6, 3.2]])
+    iface = ScriptedInterface()
+    s = TeachingSession(iface, MOUNT, config, prior=grid)
+    pose = Pose2D(1.0, 1.0, 0.0)
+    iface.push(Event(EventKind.RECORD, 0.0))
+    dt, walked, poses = 0.05, 0.0, [pose]
+    length = float(np.sum(np.hypot(*np.diff(line, axis=0).T)))
+    for k in range(1600):  # 80 s
+        cube = _along_line(line, walked)
+        if math.dist((pose.x, pose.y), tuple(cube)) < 0.8:
+            walked = min(length, walked + 0.3 * dt)
+        iface.set_target(target_for(pose, cube))
+        c = s.step(k * dt, pose, None).command
+        pose = Pose2D(
+            pose.x + c.v * math.cos(pose.theta) * dt,
+            pose.y + c.v * math.sin(pose.theta) * dt,
+            pose.theta + c.omega * dt,
+        )
+        poses.append(pose)
+    return poses, grid
+
+
+def _along_line(line: np.ndarray, s: float) -> np.ndarray:
+    seg = np.hypot(*np.diff(line, axis=0).T)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    i = min(int(np.searchsorted(cum, s, side="right")) - 1, len(seg) - 1)
+    f = min(1.0, (s - cum[i]) / seg[i])
+    out: np.ndarray = line[i] + f * (line[i + 1] - line[i])
+    return out
+
+
+def test_a_robot_blocked_by_a_pillar_follows_the_cubes_trail_round_it() -> None:
+    cfg = TeachingConfig()
+    poses, grid = _follow_round_a_pillar(cfg)
+    keep = cfg.controller.robot_radius_m + cfg.controller.obstacle_margin_m
+    guard = ObstacleGuard(grid, cfg.controller.robot_radius_m, cfg.controller.obstacle_margin_m)
+    assert min(guard.clearance(p.x, p.y) for p in poses) >= keep - 0.01  # never too close
+    assert max(p.y for p in poses) > 2.4  # round the corner and on up the next edge
+    # Without the way round along the trail, the robot stands beside the pillar for good.
+    stuck, _ = _follow_round_a_pillar(dataclasses.replace(cfg, detour_search_m=0.0))
+    assert max(p.y for p in stuck) < 1.5
 
 
 def test_guard_allows_turning_and_leaving_when_too_close() -> None:

@@ -288,6 +288,14 @@ class TeachingConfig:
     # Stall: no progress (the robot within still_distance_m) for this long while following is
     # shown as ``StepResult.stalled``; it never ends a recording.
     stall_after_s: float = 3.0
+    # Round an obstacle along the cube's trail: while recording, where the obstacle guard leaves
+    # the robot no straight way to the cube (it cut a corner after the person and faces a
+    # pillar, or the cube went on round a table's corner), the robot drives to the newest point
+    # of the cube's own trail, within its last ``detour_search_m``, that it can reach straight,
+    # and on from there: the person walked there. A point counts as reached within
+    # ``detour_reach_m``. 0 switches it off (the robot waits for a straight way, as before).
+    detour_search_m: float = 3.0
+    detour_reach_m: float = 0.1
     # Leaving the border: after the side is decided the robot backs off until its disc is this
     # far (robot radius + this margin) clear of the keep-off side, at ``back_off_speed_m_s``;
     # it gives up (and says why in the outcome) after ``back_off_timeout_s``.
@@ -328,6 +336,7 @@ class TeachingConfig:
                 "back_off_margin_m",
                 "retrace_width_m",
                 "max_retrace_leg_m",
+                "detour_search_m",
             ),
         )
         if self.min_area_m2 > 0.5:

@@ -78,6 +78,25 @@ class PointTrail:
         """The kept points (N, 2), metres."""
         return np.array(self._points, dtype=np.float64).reshape(-1, 2)
 
+    def newest_first(self, length_m: float, spacing_m: float) -> list[tuple[float, float]]:
+        """The kept points from the newest back along the last ``length_m`` of the trail, at
+        least ``spacing_m`` apart along it (the newest always)."""
+        out: list[tuple[float, float]] = []
+        run = since = 0.0
+        prev: tuple[float, float] | None = None
+        for p in reversed(self._points):
+            if prev is not None:
+                step = math.hypot(p[0] - prev[0], p[1] - prev[1])
+                run += step
+                since += step
+                if run > length_m + 1e-9:
+                    break
+            if prev is None or since >= spacing_m - 1e-9:
+                out.append(p)
+                since = 0.0
+            prev = p
+        return out
+
     @property
     def times(self) -> FloatArray:
         """Times (N,) of the kept points, seconds."""

@@ -58,6 +58,8 @@ __all__ = ["LogEntry", "StepResult", "TeachingSession", "VelocityCommand"]
 # Nearer to the border line than this (m), the way off it is the nearest edge's normal: the
 # direction from the nearest point is undefined on the line.
 _ON_LINE_M = 1e-3
+# Trail points tried as a way round an obstacle lie at least this far apart along the trail (m).
+_DETOUR_SPACING_M = 0.05
 
 _MODE = {
     TeachingState.IDLE: FollowMode.STOP,
@@ -314,6 +316,8 @@ class TeachingSession:
         self._last_command = STOP
         self._progress_anchor: tuple[float, Pose2D] | None = None
         self._target_anchor: tuple[float, FloatArray] | None = None
+        # The trail point the robot drives to round an obstacle (``_detour``), map frame.
+        self._crumb: tuple[float, float] | None = None
         self._stalled = False
         self._close_in = False
         self._pending: TaughtBorder | None = None
@@ -435,7 +439,62 @@ class TeachingSession:
                 self._close_in = True  # both waiting at a corner: come closer
             if self._close_in:
                 stop = cfg.min_stop_distance_m
+            crumb = self._detour(pose, target)
+            if crumb is not None:
+                # Stopping short by half the reach: the point counts as reached before the
+                # controller's approach to its stop distance has slowed to nothing.
+                target, stop = crumb, 0.5 * self.config.detour_reach_m
+        elif self._crumb is not None:
+            self._crumb = None
         return self._controller.command(t, target, _MODE[self.state], stop, self._limit(pose))
+
+    def _detour(self, pose: Pose2D, target: FloatArray) -> FloatArray | None:
+        """The point of the cube's trail to drive to instead of the cube (``target``, base_link),
+        in base_link, or None: where the obstacle guard leaves no straight way to the cube, the
+        newest trail point (within ``detour_search_m`` of trail) that the robot can reach
+        straight. The person walked round the obstacle there; the robot drives from point to
+        point after them until the cube is in straight reach again."""
+        cfg = self.config
+        guard = self._guard
+        stop = cfg.controller.stop_distance_m
+        rng = math.hypot(float(target[0]), float(target[1]))
+        if guard is None or not guard.has_obstacles or cfg.detour_search_m <= 0 or rng <= stop:
+            self._crumb = None
+            return None
+        here = (pose.x, pose.y)
+        cube = pose.transform_points(target.reshape(1, 2))[0]
+        if self._straight(here, (float(cube[0]), float(cube[1])), rng - stop):
+            self._crumb = None
+            return None
+        crumb = self._crumb
+        if crumb is not None and (
+            math.hypot(crumb[0] - here[0], crumb[1] - here[1]) <= cfg.detour_reach_m
+            or not self._straight(here, crumb)
+        ):
+            crumb = None
+        if crumb is None:
+            nearest = cfg.detour_reach_m + _DETOUR_SPACING_M
+            for p in self._trail.newest_first(cfg.detour_search_m, _DETOUR_SPACING_M):
+                if math.hypot(p[0] - here[0], p[1] - here[1]) > nearest and self._straight(here, p):
+                    crumb = p
+                    break
+        self._crumb = crumb
+        if crumb is None:
+            return None
+        out: FloatArray = pose.inverse().transform_points(np.array([crumb], dtype=np.float64))[0]
+        return out
+
+    def _straight(self, a: tuple[float, float], b: tuple[float, float], length: float | None = None) -> bool:
+        """Whether the guard lets the disc drive straight from ``a`` towards ``b`` (map frame) for
+        ``length`` metres (default: all the way)."""
+        guard = self._guard
+        assert guard is not None
+        dx, dy = b[0] - a[0], b[1] - a[1]
+        need = math.hypot(dx, dy) if length is None else length
+        if need <= 1e-9:
+            return True
+        free = guard.free_distance(Pose2D(a[0], a[1], math.atan2(dy, dx)), 1.0, 0.0, need)
+        return free >= need - 1e-6
 
     def _limit(self, pose: Pose2D) -> Callable[[VelocityCommand], VelocityCommand] | None:
         """The obstacle guard at ``pose``: no speed from which the robot could not brake short of
