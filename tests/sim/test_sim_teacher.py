@@ -248,6 +248,38 @@ def test_in_a_small_area_around_the_robot_the_side_is_shown_deep_inside(robot: t
     assert min(clear) >= 0.25
 
 
+def test_the_side_is_shown_where_the_robot_sees_the_cube_past_a_pillar() -> None:
+    """A 1.2 m square round a pillar (0.4 m across, in its middle), the robot at the square's
+    left edge. Every point half a metre in is on the pillar, and the standable ones nearest the
+    cube lie behind it: shown there, the cube stayed hidden and the teaching failed. The person
+    puts the cube where the robot's camera has a clear line of sight to it."""
+    square = np.array([[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]])
+    pillar = (-0.2, 0.2)
+    robot = np.array([-0.42, -0.19])
+
+    def free_at(p: np.ndarray) -> bool:
+        return not (pillar[0] <= p[0] <= pillar[1] and pillar[0] <= p[1] <= pillar[1])
+
+    def behind(p: np.ndarray) -> bool:  # the pillar's shadow from the robot, on the floor
+        d = p - robot
+        along = float(np.clip(np.dot(-robot, d) / max(float(np.dot(d, d)), 1e-12), 0.0, 1.0))
+        return float(np.hypot(*(robot + along * d))) < 0.25 and float(np.hypot(*d)) > float(np.hypot(*robot))
+
+    def sees(at: np.ndarray, points: np.ndarray) -> np.ndarray:
+        assert np.allclose(at, robot)
+        return np.array([not behind(p) for p in np.asarray(points).reshape(-1, 2)])
+
+    for seed in range(10):
+        teacher = make_teacher(TeacherConfig(style=TeacherStyle.WALK), square, KeepOffSide.INSIDE, CUBE, IDS, VIEW,
+                               np.random.default_rng(seed), free_at=free_at, sees=sees)
+        teacher.update(0.0, Pose2D(float(robot[0]), float(robot[1]), 0.0))
+        teacher._pos = np.array([0.3, -0.45])  # the cube ended on the far side of the pillar
+        point = teacher._choose_keep_off_point(robot)
+        assert point_in_polygon(point, square) and free_at(point)
+        assert not behind(point)
+        assert float(point_segment_distances(point.reshape(1, 2), square)[0]) >= 0.2
+
+
 def test_a_guide_holds_the_cube_on_the_floor_past_a_corner_by_a_wall() -> None:
     """A wall 0.15 m past the square's second corner: the hold past that corner (0.5 m) would be
     inside it, where the camera never sees the cube. The guide holds it at the wall instead, the

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from ..core.border import Border
 from ..core.camera import CameraIntrinsics, CameraMount
 from ..core.fusion import apply_border
-from ..core.geometry import Pose2D
+from ..core.geometry import FloatArray, Pose2D
 from ..core.grid import OccupancyGrid
 from ..core.kinds import TaughtBorder
 from ..core.kinds.split import make_split
@@ -194,6 +194,16 @@ class SteppedSimulation:
         ids = {Colour.GREEN: mcfg.green_id, Colour.BLUE: mcfg.blue_id, Colour.RED: mcfg.red_id}
         view = ViewCone.from_camera(sc.camera, self.cube.size_m, sc.teacher.view_margin_deg, sc.teacher.max_range_m)
         free_at = FreeCells(self.prior)
+        eye, half = sc.camera.mount.z, 0.5 * self.cube.size_m
+        # The cube's corners, as the renderer judges a face: hidden if any corner is.
+        corners = np.array([[dx, dy, z] for dx in (-half, half) for dy in (-half, half) for z in (0.0, 2 * half)])
+
+        def sees(robot: FloatArray, points: FloatArray) -> NDArray[np.bool_]:
+            pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+            ends = (np.column_stack([pts, np.zeros(len(pts))])[:, None, :] + corners[None]).reshape(-1, 3)
+            hidden = self.occluder.blocked(np.array([robot[0], robot[1], eye]), ends)
+            return np.asarray(~hidden.reshape(len(pts), len(corners)).any(axis=1), dtype=bool)
+
         self.teacher = make_teacher(
             sc.teacher,
             sc.border,
@@ -207,6 +217,7 @@ class SteppedSimulation:
             robot_radius_m=sc.robot.radius_m,
             cancel_at_s=sc.cancel_at_s,
             free_at=free_at,
+            sees=sees,
             kind=sc.kind,
             line_side=sc.line_side,
         )

@@ -59,6 +59,7 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ...core.border import KeepOffSide, interior_point
 from ...core.geometry import (
@@ -420,7 +421,8 @@ class Teacher:
 
     ``robot_stop_m``: the distance at which the robot's controller stops short of the target
     (the teacher knows how close the robot comes); ``free_at(point)``: whether the cube may be
-    put at a map point (None: anywhere).
+    put at a map point (None: anywhere); ``sees(robot, points)``: which map points (N, 2) the
+    robot's camera at ``robot`` (2,) has a clear line of sight to past the furniture (None: all).
     """
 
     style: TeacherStyle
@@ -448,6 +450,7 @@ class Teacher:
         robot_radius_m: float = 0.18,
         cancel_at_s: float | None = None,
         free_at: Callable[[FloatArray], bool] | None = None,
+        sees: Callable[[FloatArray, FloatArray], NDArray[np.bool_]] | None = None,
         kind: str = "polygon",
         line_side: str = "",
     ) -> None:
@@ -469,6 +472,7 @@ class Teacher:
         self._keep_off_view = dataclasses.replace(view, min_range_m=max(view.min_range_m, robot_keep_off_m - 0.05))
         self._robot_radius_m = robot_radius_m
         self._free_at = free_at
+        self._sees = sees
         self._rng = rng
         self._orientations = {c: self._base_orientation(cube, c, colour_ids) for c in Colour}
         self.phase = TeacherPhase.LEAD
@@ -860,7 +864,19 @@ class Teacher:
             near = np.hypot(*(cands - self._pos).T)
             # A person puts the cube about the offset in, or as far in as the area allows.
             enough = min(cfg.keep_off_offset_m, float(clear.max())) * 0.8
-            seen = (clear >= enough) & (gap >= self.view.min_range_m + 0.15)
+            far = gap >= self.view.min_range_m + 0.15
+            seen = (clear >= enough) & far
+            if self._sees is not None and seen.any():
+                # Not behind a pillar or a table from where the robot stands: shown there, the
+                # cube stays hidden and the teaching fails, so a person puts it where the robot
+                # sees it, as the README asks, less deep in if it must (a pillar fills the
+                # middle of a small area).
+                visible = self._sees(robot, cands)
+                for depth in (enough, 0.5 * enough):
+                    ok = (clear >= depth) & far & visible
+                    for k in np.flatnonzero(ok)[np.argsort(near[ok])]:
+                        if self._standable(cands[k]):
+                            return np.asarray(cands[k], dtype=np.float64)
             if not seen.any():
                 # The robot stands in a small area: as deep in as the area allows, perhaps where
                 # the robot stands. Carried there, the cube is held in view beyond the range the
