@@ -105,8 +105,9 @@ def render_report(
         "true side: session failure, collision, time limit, wrong side) is scored with the unchanged map and "
         "counts in every mean and min; the cause columns count them.\n")
     add("The *localization floor* is the same trials scored with the teacher's true cube path (while the session "
-        "recorded) put through the same localization error the session saw, made into a polygon the way the "
-        "session makes one, with the true side: what perfect following and perfect perception would learn. "
+        "recorded) moved onto the true border and put through the same localization error the session saw, made "
+        "into a polygon the way the session makes one, with the true side: what perfect following, perfect "
+        "perception and a person exactly on the line would learn. "
         "*gap to floor* is the method's mean region IoU minus the floor's, trial by trial.\n")
     add(style_table(by_style))
     add("")
