@@ -12,7 +12,7 @@ import pytest
 from virtual_borders.cli import main
 from virtual_borders.core.border import KeepOffSide
 from virtual_borders.core.geometry import perimeter, signed_area
-from virtual_borders.errors import ConfigError
+from virtual_borders.errors import ConfigError, MapFileError
 from virtual_borders.evaluation.dataset import (
     LENGTH_TOLERANCE,
     Clearance,
@@ -166,3 +166,37 @@ def test_dataset_command_writes_and_checks(tmp_path: Path, capsys):
     assert main(["dataset", str(tmp_path), "--check"]) == 1
     assert "border_07m.yaml: differs" in capsys.readouterr().err
     assert main(["dataset"]) == 2
+
+
+def _tb3_dataset_file(tmp_path: Path, map_value: str) -> Path:
+    maps = Path(__file__).resolve().parents[2] / "src" / "virtual_borders" / "data" / "maps"
+    (tmp_path / "maps").mkdir(parents=True)
+    for ext in ("yaml", "pgm"):
+        (tmp_path / "maps" / f"tb3_sandbox.{ext}").write_bytes((maps / f"tb3_sandbox.{ext}").read_bytes())
+    f = tmp_path / "pillar.yaml"
+    f.write_text(
+        f"name: pillar\nmap: {map_value}\nkeep_off: inside\n"
+        "border: [[-0.6, -0.6], [0.6, -0.6], [0.6, 0.6], [-0.6, 0.6]]\n"
+        "start_pose: [-1.6, -0.5, 0.3]\nseed: 1\ntrials:\n"
+        "- {start_pose: [-1.6, -0.5, 0.3], seed: 1}\n- {start_pose: [0.55, -1.75, 1.8], seed: 2}\n",
+        encoding="utf-8",
+    )
+    return f
+
+
+def test_a_dataset_border_may_lie_on_any_map(tmp_path: Path):
+    """Borders on a map_server map (here tb3_sandbox, relative to the file): the trials'
+    scenarios run on that map, so `vborders evaluate --dataset` tries a user's own map."""
+    m = load_dataset_map(_tb3_dataset_file(tmp_path, "maps/tb3_sandbox.yaml"))
+    assert m.map_path == tmp_path / "maps" / "tb3_sandbox.yaml"
+    sc = m.scenario(2)
+    assert sc.map_path == m.map_path and sc.start_pose.x == pytest.approx(0.55) and sc.seed == 2
+
+
+def test_a_dataset_start_on_an_obstacle_of_its_map_is_a_clear_error(tmp_path: Path):
+    f = _tb3_dataset_file(tmp_path, "maps/tb3_sandbox.yaml")
+    f.write_text(f.read_text(encoding="utf-8").replace("[0.55, -1.75, 1.8]", "[0.0, 0.0, 0.3]"), encoding="utf-8")
+    with pytest.raises(ConfigError, match=r"pillar\.yaml: key 'start_pose'.* an obstacle at \(0\.0, 0\.0\)"):
+        load_dataset_map(f)
+    with pytest.raises(MapFileError, match=r"missing\.yaml: expected an existing map YAML file"):
+        load_dataset_map(_tb3_dataset_file(tmp_path / "other", "maps/missing.yaml"))

@@ -44,7 +44,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    help="trials per border and noise configuration (default 1)")
     p.add_argument("--quick", action="store_true", help="a smoke run: 1 trial on the 4 m and 5 m borders only")
     p.add_argument("--dataset", type=Path, default=None, metavar="DIR",
-                   help="dataset folder (default: the committed files in virtual_borders/data/evaluation)")
+                   help="dataset folder (default: the committed files in virtual_borders/data/evaluation); "
+                        "a file's 'map' may name a map_server YAML (relative to the file) instead of the lab")
     p.add_argument("--teacher", choices=("walk", "guide", "novice"), default="walk",
                    help="how the simulated person teaches: walk the border line (default), guide the robot "
                    "round each corner, or novice (an unpractised person: uneven pace, pauses, carried cube, "

@@ -1,4 +1,6 @@
 """The evaluation dataset: the paper's 10 borders of 4, 5, …, 13 m in the built-in lab, 5 trials each.
+A dataset file of one's own may also name another map (``map``: a map_server YAML, relative to
+the file); its trials are checked against that map when it is read.
 
 The paper (Sprute et al. 2017, section V) taught 10 borders of perimeter 4..13 m, convex and
 non-convex, 5 times each from different start positions. Its polygons are not published, so the
@@ -168,7 +170,8 @@ class TrialSpec:
 
 @dataclass(frozen=True, eq=False)
 class DatasetMap:
-    """One border of the dataset with its trials. ``border`` (N, 2) metres, map frame of the lab."""
+    """One border of the dataset with its trials. ``border`` (N, 2) metres, in the map frame of
+    ``map_path`` (a map_server YAML), or of the built-in lab when that is None."""
 
     name: str
     target_length_m: float
@@ -179,6 +182,7 @@ class DatasetMap:
     description: str
     time_limit_s: float = 600.0
     source: Path | None = None
+    map_path: Path | None = None
 
     @property
     def length_m(self) -> float:
@@ -201,7 +205,7 @@ class DatasetMap:
         t = self.trial(trial)
         doc: dict[str, Any] = {
             "name": f"{self.name}_t{t.index}",
-            "map": "lab",
+            "map": "lab" if self.map_path is None else str(self.map_path),
             "border": [[float(x), float(y)] for x, y in self.border],
             "keep_off": self.keep_off.value,
             "start_pose": [t.start_pose.x, t.start_pose.y, t.start_pose.theta],
@@ -555,12 +559,11 @@ def load_dataset_map(path: Path) -> DatasetMap:
     trials_doc = doc.get("trials")
     if not isinstance(trials_doc, list) or not trials_doc:
         raise ConfigError(f"{path}: key 'trials': expected a list of {{start_pose, seed}}, got {trials_doc!r}")
-    if doc.get("map", "lab") != "lab":
-        raise ConfigError(f"{path}: key 'map': expected 'lab' (the evaluation's room), got {doc.get('map')!r}")
-    # Validate everything the simulator would, on trial 1's scenario.
+    # Validate everything the simulator would, on trial 1's scenario (the map included: "lab",
+    # the default, or a map_server YAML relative to the file).
     from ..sim.scenario import scenario_from_dict
 
-    base = {k: v for k, v in doc.items() if k != "trials"}
+    base = {"map": "lab", **{k: v for k, v in doc.items() if k != "trials"}}
     sc = scenario_from_dict(base, source=path)
     trials = []
     for i, t in enumerate(trials_doc, start=1):
@@ -578,13 +581,31 @@ def load_dataset_map(path: Path) -> DatasetMap:
             raise ConfigError(f"{path}: key 'trials[{i}]': expected {{start_pose: [x, y, yaw], seed: int}}, got {t!r}")
         assert isinstance(pose, list) and isinstance(seed, int)
         trials.append(TrialSpec(i, Pose2D(float(pose[0]), float(pose[1]), float(pose[2])), seed))
+    if sc.map_path is not None:
+        _check_on_map(sc, trials)
     name = str(doc.get("name", path.stem))
     length = float(round(perimeter(sc.border)))
     spec = next((s for s in MAP_SPECS if s.name == name), None)
     kind = spec.kind if spec is not None else (ShapeKind.CONVEX if is_convex(sc.border) else ShapeKind.NOTCH)
     target = spec.target_length_m if spec is not None else length
     return DatasetMap(name, target, kind, sc.keep_off, np.asarray(sc.border), tuple(trials),
-                      str(doc.get("description", "")), sc.time_limit_s, path)
+                      str(doc.get("description", "")), sc.time_limit_s, path, sc.map_path)
+
+
+def _check_on_map(scenario: Any, trials: Sequence[TrialSpec]) -> None:
+    """What the simulator checks when a trial starts, for every trial at once: the map loads,
+    the border and each start lie on it, and the robot starts clear of its obstacles."""
+    import dataclasses
+
+    from ..sim.stepper import check_fits, check_start, load_world
+    from ..sim.world import CollisionChecker
+
+    prior = load_world(scenario).prior
+    checker = CollisionChecker(prior, scenario.robot.radius_m)
+    for t in trials:
+        trial = dataclasses.replace(scenario, start_pose=t.start_pose)
+        check_fits(trial, prior)
+        check_start(trial, checker)
 
 
 def load_dataset(directory: Path | None = None) -> tuple[DatasetMap, ...]:

@@ -58,14 +58,26 @@ def _label(m: Method) -> str:
     return f"{m.title}{role}"
 
 
-def _lab_background(ax: Any) -> None:
-    from ..sim.lab import build_lab
+def _map_background(ax: Any, m: DatasetMap) -> None:
+    """The border's map behind it: the built-in lab whole, another map around the border and
+    its start poses (a warehouse's whole floor would leave the border a speck)."""
+    if m.map_path is None:
+        from ..sim.lab import build_lab
 
-    g = build_lab().grid
+        g = build_lab().grid
+    else:
+        from ..io.mapfile import load_map
+
+        g = load_map(m.map_path)
     ext = g.extent()
     img = np.where(g.data >= 65, 0.15, np.where(g.data < 0, 0.6, 1.0))
     ax.imshow(img, origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest",
               extent=(float(ext[0, 0]), float(ext[1, 0]), float(ext[0, 1]), float(ext[2, 1])))
+    if m.map_path is not None:
+        pts = np.vstack([m.border, [[t.start_pose.x, t.start_pose.y] for t in m.trials]])
+        lo, hi = pts.min(axis=0) - 0.6, pts.max(axis=0) + 0.6
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
 
 
 def _closed(p: np.ndarray) -> np.ndarray:
@@ -73,7 +85,7 @@ def _closed(p: np.ndarray) -> np.ndarray:
 
 
 def plot_dataset(path: Path, maps: Sequence[DatasetMap]) -> None:
-    """Every border of the dataset in the lab, with its first vertex, direction and start poses."""
+    """Every border of the dataset on its map, with its first vertex, direction and start poses."""
     plt = _plt()
     cols = 5
     rows = max(1, math.ceil(len(maps) / cols))
@@ -82,7 +94,7 @@ def plot_dataset(path: Path, maps: Sequence[DatasetMap]) -> None:
         ax.axis("off")
     for ax, m in zip(axes.ravel(), maps):
         ax.axis("on")
-        _lab_background(ax)
+        _map_background(ax, m)
         b = _closed(m.border)
         ax.fill(b[:, 0], b[:, 1], color="#d62728" if m.keep_off.value == "inside" else "#2ca02c", alpha=0.15)
         ax.plot(b[:, 0], b[:, 1], "k-", lw=1.5)

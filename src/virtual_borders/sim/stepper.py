@@ -122,6 +122,16 @@ def check_fits(scenario: Scenario, grid: OccupancyGrid) -> None:
         raise ConfigError(f"{scenario.where('start_pose')}: expected a pose on the map, got one outside it")
 
 
+def check_start(scenario: Scenario, checker: CollisionChecker) -> None:
+    """The robot must start clear of the prior's obstacles (ConfigError naming the key)."""
+    start = scenario.start_pose
+    if checker.collides(start.x, start.y):
+        raise ConfigError(
+            f"{scenario.where('start_pose')}: expected a free start, got the robot (radius "
+            f"{checker.radius} m) overlapping an obstacle at ({start.x}, {start.y})"
+        )
+
+
 class SteppedSimulation:
     """World, base, odometry, localizer, camera and teacher of one scenario.
 
@@ -144,12 +154,7 @@ class SteppedSimulation:
         rc = scenario.robot
         self.dt = 1.0 / rc.physics_hz
         self.checker = CollisionChecker(self.prior, rc.radius_m)
-        start = scenario.start_pose
-        if self.checker.collides(start.x, start.y):
-            raise ConfigError(
-                f"{scenario.where('start_pose')}: expected a free start, got the robot (radius "
-                f"{rc.radius_m} m) overlapping an obstacle at ({start.x}, {start.y})"
-            )
+        check_start(scenario, self.checker)
         self.marker_config = marker_config(scenario)
         self.interface_spec: InterfaceSpec = interface_spec(scenario.interface, scenario.where("interface"))
         # Only a camera interface gets rendered frames; the others get the ground truth.
@@ -161,7 +166,7 @@ class SteppedSimulation:
         self._loc_period = 1.0 / scenario.noise.localization.rate_hz
         seeds = np.random.SeedSequence(self.seed).spawn(6)
         rng_tex = np.random.default_rng(seeds[4])
-        focus = np.vstack([scenario.border, start.xy.reshape(1, 2)])
+        focus = np.vstack([scenario.border, scenario.start_pose.xy.reshape(1, 2)])
         self._floor = build_floor_texture(self.prior, self.world.carpet, focus, cam, rng_tex)
         self.true_border: TaughtBorder = true_border(scenario, self.prior)
         self.ground_truth: OccupancyGrid = apply_border(self.prior, self.true_border)
