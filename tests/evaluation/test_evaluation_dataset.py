@@ -184,13 +184,20 @@ def _tb3_dataset_file(tmp_path: Path, map_value: str) -> Path:
     return f
 
 
-def test_a_dataset_border_may_lie_on_any_map(tmp_path: Path):
-    """Borders on a map_server map (here tb3_sandbox, relative to the file): the trials'
-    scenarios run on that map, so `vborders evaluate --dataset` tries a user's own map."""
-    m = load_dataset_map(_tb3_dataset_file(tmp_path, "maps/tb3_sandbox.yaml"))
-    assert m.map_path == tmp_path / "maps" / "tb3_sandbox.yaml"
+def test_a_dataset_border_may_lie_on_any_map(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """Borders on a map_server map (here tb3_sandbox, relative to the file, the file itself
+    named relative to the working directory): the trials' scenarios run on that map, so
+    `vborders evaluate --dataset` tries a user's own map."""
+    _tb3_dataset_file(tmp_path / "set", "maps/tb3_sandbox.yaml")
+    monkeypatch.chdir(tmp_path)
+    m = load_dataset_map(Path("set") / "pillar.yaml")
+    assert m.map_path == (tmp_path / "set" / "maps" / "tb3_sandbox.yaml").resolve()
     sc = m.scenario(2)
-    assert sc.map_path == m.map_path and sc.start_pose.x == pytest.approx(0.55) and sc.seed == 2
+    assert sc.map_path is not None and sc.map_path.resolve() == m.map_path
+    assert sc.start_pose.x == pytest.approx(0.55) and sc.seed == 2
+    from virtual_borders.sim.stepper import load_world
+
+    assert load_world(sc).prior.resolution == pytest.approx(0.05)  # the map loads from there
 
 
 def test_a_dataset_start_on_an_obstacle_of_its_map_is_a_clear_error(tmp_path: Path):

@@ -589,7 +589,9 @@ def load_dataset_map(path: Path) -> DatasetMap:
     kind = spec.kind if spec is not None else (ShapeKind.CONVEX if is_convex(sc.border) else ShapeKind.NOTCH)
     target = spec.target_length_m if spec is not None else length
     return DatasetMap(name, target, kind, sc.keep_off, np.asarray(sc.border), tuple(trials),
-                      str(doc.get("description", "")), sc.time_limit_s, path, sc.map_path)
+                      str(doc.get("description", "")), sc.time_limit_s, path,
+                      # Absolute: a trial's scenario resolves it again against the file's folder.
+                      None if sc.map_path is None else sc.map_path.resolve())
 
 
 def _check_on_map(scenario: Any, trials: Sequence[TrialSpec]) -> None:
