@@ -210,3 +210,12 @@ def test_nearest_on_polygon() -> None:
     out = nearest_on_polygon(pts, square)
     assert np.allclose(out[:3], [[1.0, 0.0], [2.0, 1.0], [1.0, 2.0]])
     assert np.isnan(out[3]).all()
+
+
+def test_the_report_names_the_maps_its_borders_lie_on() -> None:
+    from virtual_borders.evaluation.markdown import _section_intro
+
+    lab = "\n".join(_section_intro({}, {}))
+    assert "in the built-in 6.1 m x 3.5 m lab" in lab
+    other = "\n".join(_section_intro({}, {"maps": ["depot.yaml", "tb3_sandbox.yaml"]}))
+    assert "on the maps `depot.yaml`, `tb3_sandbox.yaml`" in other and "6.1 m x 3.5 m" not in other

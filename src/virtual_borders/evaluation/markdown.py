@@ -39,9 +39,12 @@ def _section_intro(by_style: Mapping[str, Sequence[TrialRecord]], run: Mapping[s
     n = sum(len(v) for v in by_style.values())
     first = next(iter(by_style.values()), [])
     n_maps = len({r.map_name for r in first})
+    maps = list(run.get("maps", ["lab"]))
+    where = ("in the built-in 6.1 m x 3.5 m lab at 2.5 cm per cell" if maps == ["lab"] else
+             "on the maps " + ", ".join("the built-in lab" if m == "lab" else f"`{m}`" for m in maps))
     out.append(
         f"{n} simulated teachings: {n_maps} borders x {len(first) // max(1, n_maps)} trials (start poses and "
-        f"seeds) x {len(by_style)} teacher style(s), in the built-in 6.1 m x 3.5 m lab at 2.5 cm per cell, with the "
+        f"seeds) x {len(by_style)} teacher style(s), {where}, with the "
         f"`{run.get('interface', 'markers')}` interface: the real ArUco marker detection, teaching session, "
         "follow controller and recorder run on rendered 640 x 480 camera frames (walls and furniture, extruded "
         "to 0.5 m, hide the cube), and the session only ever sees the *estimated* pose (odometry drift plus an "

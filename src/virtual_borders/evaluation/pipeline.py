@@ -217,6 +217,8 @@ def evaluate(
         "load_average": [load0, load1],
         "interface": str(options.overrides.get("interface", "markers")),
         "teacher_styles": [s.value for s in options.styles],
+        # The borders' maps: "lab" (the built-in room) or a map_server file's name.
+        "maps": sorted({"lab" if m.map_path is None else m.map_path.name for m in chosen}),
         "simulated_s": round(simulated, 1),
         # Per worker: simulated seconds over the wall seconds of the trials in their own worker
         # processes (each from reading its scenario to its scored record, trials.run_task).
