@@ -1,7 +1,7 @@
 # A border on a map the evaluation does not use (docs/evaluation/maps), written by hand.
 # A scenario file plus `trials`; start_pose and seed at the top are trial 1's.
 name: tb3_triangle
-description: "a triangle round tb3_sandbox's east pillar, its tip 0.35 m from the arena's wall"
+description: "a triangle round tb3_sandbox's east pillar, 0.25 m from the pillars beside it and its tip 0.35 m from the arena's wall"
 map: ../../../../src/virtual_borders/data/maps/tb3_sandbox.yaml
 keep_off: inside
 border:
