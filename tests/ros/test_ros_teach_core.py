@@ -119,8 +119,10 @@ def test_parameters_reach_the_configs() -> None:
     p = params(
         camera_z=0.6, camera_pitch=0.3, green_id=5, blue_id=6, red_id=7, keep_off_method="paper",
         border_source="MARKER_TRAIL", max_linear_speed=0.25, stale_timeout=1, auto_save="true",
-        output_yaml="/tmp/x/out.yaml", keep_off_range=0.7, obstacle_margin=0.12,
+        output_yaml="/tmp/x/out.yaml", keep_off_range=0.7, obstacle_margin=0.12, detour_search=0.0,
     )
+    assert p.teaching.detour_search_m == 0.0  # the way round along the trail switched off
+    assert params().teaching.detour_search_m == TeachingConfig().detour_search_m
     assert p.teaching.controller.keep_off_range_m == 0.7
     assert p.teaching.controller.obstacle_margin_m == 0.12
     assert p.mount.z == 0.6 and p.mount.pitch == 0.3

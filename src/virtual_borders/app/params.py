@@ -128,6 +128,9 @@ def teach_param_specs() -> tuple[ParamSpec, ...]:
         P("keep_off_range", ctrl.keep_off_range_m, float, "in Keep Off the robot backs away slowly from a "
           "marker put down nearer than this, so that its camera sees the side shown (0: off)",
           unit="m", nonnegative=True),
+        P("detour_search", teach.detour_search_m, float, "where a mapped obstacle leaves the robot no "
+          "straight way to the marker while recording, it follows the marker's own trail round it, "
+          "looking back this far along the trail (0: off, the robot waits)", unit="m", nonnegative=True),
         P("side_margin", teach.side_margin_m, float, "a keep-off point closer than this to the border "
           "fails the teaching (the side would be uncertain)", positive=True, unit="m"),
         P("max_pose_speed", teach.max_speed_m_s, float, "a pose that moves faster than this is a "
@@ -242,6 +245,7 @@ def teach_params(get: Callable[[str, Any], Any]) -> TeachParams:
             target_lost_timeout_s=v["target_lost_timeout"],
             controller=controller,
             side_margin_m=v["side_margin"],
+            detour_search_m=v["detour_search"],
             max_speed_m_s=v["max_pose_speed"],
             max_turn_rate_rad_s=v["max_pose_turn_rate"],
             back_off=v["back_off"],

@@ -48,6 +48,7 @@ RANGES: dict[str, tuple[float, float]] = {
     "stop_distance": (0.0, 5.0),
     "keep_off_range": (0.0, 5.0),
     "obstacle_margin": (0.0, 1.0),
+    "detour_search": (0.0, 20.0),
     "max_linear_speed": (0.01, 5.0),
     "max_angular_speed": (0.01, 10.0),
 }
