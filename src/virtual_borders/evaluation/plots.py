@@ -3,6 +3,7 @@ one PNG atomically and returns nothing; failed trials are drawn, never left out.
 
 from __future__ import annotations
 
+import functools
 import io
 import math
 from collections.abc import Sequence
@@ -58,6 +59,14 @@ def _label(m: Method) -> str:
     return f"{m.title}{role}"
 
 
+@functools.lru_cache(maxsize=8)
+def _load_map(path: Path) -> Any:
+    """A map file's grid, read once however many borders lie on it."""
+    from ..io.mapfile import load_map
+
+    return load_map(path)
+
+
 def _map_background(ax: Any, m: DatasetMap) -> None:
     """The border's map behind it: the built-in lab whole, another map around the border and
     its start poses (a warehouse's whole floor would leave the border a speck)."""
@@ -66,9 +75,7 @@ def _map_background(ax: Any, m: DatasetMap) -> None:
 
         g = build_lab().grid
     else:
-        from ..io.mapfile import load_map
-
-        g = load_map(m.map_path)
+        g = _load_map(m.map_path)
     ext = g.extent()
     img = np.where(g.data >= 65, 0.15, np.where(g.data < 0, 0.6, 1.0))
     ax.imshow(img, origin="lower", cmap="gray", vmin=0, vmax=1, interpolation="nearest",

@@ -462,7 +462,8 @@ class TeachingSession:
             self._crumb = None
             return None
         here = (pose.x, pose.y)
-        cube = pose.transform_points(target.reshape(1, 2))[0]
+        cube = self._target_map  # ``target`` is this map point seen from ``pose``
+        assert cube is not None
         if self._straight(here, (float(cube[0]), float(cube[1])), rng - stop):
             self._crumb = None
             return None
